@@ -1,0 +1,589 @@
+//! The streaming host decoder: a log image of any size in, records with
+//! unwrapped node time out, and an exact account of every byte.
+//!
+//! The image is read through [`std::io::Read`] in 64 KiB chunks, never whole.
+//! A sector that fails its checks costs only itself: the decoder records the
+//! problem, scans forward for the next magic (at any byte offset, so images
+//! with inserted or missing bytes resynchronise too) and carries on.
+
+use crate::block::{BLOCK_LEN, BlockError, BlockHeader, MAGIC, is_blank, parse_block};
+use crate::record::{Meta, Record, RecordKind};
+use crate::time::unwrap_near;
+use std::collections::BTreeMap;
+use std::io::{self, Read};
+
+const READ_CHUNK: usize = 64 * 1024;
+
+/// A record with the node that logged it and its unwrapped node time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TimedRecord {
+    /// Node id from the block header.
+    pub node: u8,
+    /// Node time in ms since the node's counter started, unwrapped.
+    pub time_ms: u64,
+    /// The record.
+    pub record: Record,
+}
+
+/// What was wrong with a region of the image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum BlockProblem {
+    /// Not starting with the block magic.
+    BadMagic,
+    /// CRC mismatch: a flipped bit or a torn write.
+    BadCrc,
+    /// CRC-valid but its record count exceeds the payload.
+    BadLayout,
+    /// A block format version this decoder cannot read.
+    UnsupportedVersion(u8),
+    /// The image ends inside a block.
+    Truncated,
+    /// An erased (all 0x00 or 0xFF) sector between valid blocks.
+    Blank,
+    /// A block whose node and sequence number were already seen; dropped.
+    Duplicate,
+    /// A valid block older than one already read (its records are kept).
+    OutOfSequence,
+}
+
+impl BlockProblem {
+    fn from_error(e: BlockError) -> Self {
+        match e {
+            BlockError::Blank => Self::Blank,
+            BlockError::BadMagic => Self::BadMagic,
+            BlockError::BadCrc => Self::BadCrc,
+            BlockError::UnsupportedVersion(v) => Self::UnsupportedVersion(v),
+            BlockError::BadLayout => Self::BadLayout,
+        }
+    }
+
+    /// A short name for reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::BadMagic => "bad magic",
+            Self::BadCrc => "bad CRC",
+            Self::BadLayout => "bad layout",
+            Self::UnsupportedVersion(_) => "unsupported version",
+            Self::Truncated => "truncated",
+            Self::Blank => "blank",
+            Self::Duplicate => "duplicate",
+            Self::OutOfSequence => "out of sequence",
+        }
+    }
+}
+
+/// One damaged, dropped or misplaced region of the image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct BlockIssue {
+    /// Byte offset of the region in the image.
+    pub offset: u64,
+    /// Length of the region in bytes.
+    pub len: u64,
+    /// The node, where the header could be trusted.
+    pub node: Option<u8>,
+    /// The block sequence number, where the header could be trusted.
+    pub sequence: Option<u32>,
+    /// What was wrong.
+    pub problem: BlockProblem,
+}
+
+impl BlockIssue {
+    /// Whether the region's records were still delivered.
+    pub fn records_kept(&self) -> bool {
+        self.problem == BlockProblem::OutOfSequence
+    }
+
+    /// The region's size in blocks (at least one).
+    pub fn blocks(&self) -> u64 {
+        self.len.div_ceil(BLOCK_LEN as u64).max(1)
+    }
+}
+
+/// What one node's blocks held.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct NodeAccount {
+    /// Valid blocks delivered.
+    pub blocks: u64,
+    /// Records delivered, by [`RecordKind`] code.
+    pub records_by_kind: [u64; 4],
+    /// Earliest record time, ms node time.
+    pub first_time_ms: Option<u64>,
+    /// Latest record time, ms node time.
+    pub last_time_ms: Option<u64>,
+    /// Lowest block sequence number seen.
+    pub first_sequence: Option<u32>,
+    /// Highest block sequence number seen.
+    pub last_sequence: Option<u32>,
+    /// Sequence numbers between first and last that never arrived intact.
+    pub missing_sequences: u64,
+    /// Records the node itself reported lost (sum of its loss meta records).
+    pub records_lost_on_node: u64,
+}
+
+impl NodeAccount {
+    /// Records delivered of one kind.
+    pub fn records(&self, kind: RecordKind) -> u64 {
+        self.records_by_kind[kind as usize]
+    }
+
+    /// All records delivered.
+    pub fn total_records(&self) -> u64 {
+        self.records_by_kind.iter().sum()
+    }
+}
+
+/// The decoder's account of an image: every byte is in a delivered block,
+/// in an issue, or in trailing blank space.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct LogAccount {
+    /// Bytes read from the image.
+    pub bytes_read: u64,
+    /// Valid blocks delivered (including out-of-sequence ones).
+    pub blocks_read: u64,
+    /// Records delivered.
+    pub records_decoded: u64,
+    /// Every problem region, in image order.
+    pub issues: Vec<BlockIssue>,
+    /// Blank sectors after the last valid block (unused card space, not a loss).
+    pub trailing_blank_bytes: u64,
+    /// Per node.
+    pub nodes: BTreeMap<u8, NodeAccount>,
+}
+
+impl LogAccount {
+    /// Blocks whose records were lost (damaged, blank within the log, duplicate).
+    pub fn blocks_lost(&self) -> u64 {
+        self.issues
+            .iter()
+            .filter(|i| !i.records_kept())
+            .map(BlockIssue::blocks)
+            .sum()
+    }
+
+    /// Lost blocks per problem.
+    pub fn lost_by_problem(&self) -> BTreeMap<BlockProblem, u64> {
+        let mut out = BTreeMap::new();
+        for i in self.issues.iter().filter(|i| !i.records_kept()) {
+            *out.entry(i.problem).or_insert(0) += i.blocks();
+        }
+        out
+    }
+}
+
+/// Sequence numbers seen, as disjoint inclusive ranges.
+#[derive(Debug, Clone, Default)]
+struct SeqSet {
+    ranges: BTreeMap<u32, u32>,
+}
+
+impl SeqSet {
+    fn contains(&self, s: u32) -> bool {
+        self.ranges
+            .range(..=s)
+            .next_back()
+            .is_some_and(|(_, &end)| end >= s)
+    }
+
+    /// Inserts; false if already present.
+    fn insert(&mut self, s: u32) -> bool {
+        if self.contains(s) {
+            return false;
+        }
+        let mut start = s;
+        let mut end = s;
+        if let Some((&ps, &pe)) = self.ranges.range(..s).next_back()
+            && pe.checked_add(1) == Some(s)
+        {
+            start = ps;
+        }
+        if let Some(next) = s.checked_add(1)
+            && let Some(ne) = self.ranges.remove(&next)
+        {
+            end = ne;
+        }
+        self.ranges.insert(start, end);
+        true
+    }
+
+    fn count(&self) -> u64 {
+        self.ranges
+            .iter()
+            .map(|(&s, &e)| u64::from(e - s) + 1)
+            .sum()
+    }
+}
+
+#[derive(Debug, Default)]
+struct NodeState {
+    seen: SeqSet,
+    max_sequence: Option<u32>,
+    last_anchor_ms: Option<u64>,
+}
+
+/// Streams records out of a log image. See the module docs.
+pub struct LogDecoder<R> {
+    reader: R,
+    buf: Vec<u8>,
+    start: usize,
+    end: usize,
+    eof: bool,
+    offset: u64,
+    nodes: BTreeMap<u8, NodeState>,
+    account: LogAccount,
+    pending_blank: Vec<u64>,
+    current: Vec<TimedRecord>,
+    current_header: Option<BlockHeader>,
+    finished: bool,
+}
+
+/// One delivered block.
+#[derive(Debug, Clone, Copy)]
+pub struct DecodedBlock<'a> {
+    /// Its header.
+    pub header: BlockHeader,
+    /// Byte offset in the image.
+    pub offset: u64,
+    /// Its records, with unwrapped time.
+    pub records: &'a [TimedRecord],
+}
+
+impl<R: Read> LogDecoder<R> {
+    /// A decoder over any reader; wrap files in nothing, it reads in large chunks.
+    pub fn new(reader: R) -> Self {
+        Self {
+            reader,
+            buf: vec![0; READ_CHUNK + BLOCK_LEN],
+            start: 0,
+            end: 0,
+            eof: false,
+            offset: 0,
+            nodes: BTreeMap::new(),
+            account: LogAccount::default(),
+            pending_blank: Vec::new(),
+            current: Vec::with_capacity(crate::block::MAX_RECORDS_PER_BLOCK),
+            current_header: None,
+            finished: false,
+        }
+    }
+
+    /// The account so far (complete once the decoder returned `None`).
+    pub fn account(&self) -> &LogAccount {
+        &self.account
+    }
+
+    /// Decodes to the end and returns the account.
+    pub fn finish(mut self) -> io::Result<LogAccount> {
+        while self.advance()? {}
+        Ok(self.account)
+    }
+
+    /// An iterator over all records; I/O errors end it with an `Err`.
+    pub fn records(&mut self) -> Records<'_, R> {
+        let index = self.current.len();
+        Records {
+            decoder: self,
+            index,
+        }
+    }
+
+    /// The next valid block, or `None` at the end of the image.
+    pub fn next_block(&mut self) -> io::Result<Option<DecodedBlock<'_>>> {
+        if !self.advance()? {
+            return Ok(None);
+        }
+        let header = self.current_header.expect("advance sets the header");
+        Ok(Some(DecodedBlock {
+            header,
+            offset: self.offset - BLOCK_LEN as u64,
+            records: &self.current,
+        }))
+    }
+
+    fn consume(&mut self, n: usize) {
+        self.start += n;
+        self.offset += n as u64;
+    }
+
+    /// Tops the buffer up to at least one block, unless the reader is done.
+    fn fill(&mut self) -> io::Result<()> {
+        if self.end - self.start >= BLOCK_LEN || self.eof {
+            return Ok(());
+        }
+        self.buf.copy_within(self.start..self.end, 0);
+        self.end -= self.start;
+        self.start = 0;
+        while self.end < self.buf.len() {
+            match self.reader.read(&mut self.buf[self.end..]) {
+                Ok(0) => {
+                    self.eof = true;
+                    break;
+                }
+                Ok(n) => {
+                    self.end += n;
+                    self.account.bytes_read += n as u64;
+                    if self.end - self.start >= BLOCK_LEN && self.end >= READ_CHUNK {
+                        break;
+                    }
+                }
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(())
+    }
+
+    fn add_issue(&mut self, issue: BlockIssue) {
+        if let Some(last) = self.account.issues.last_mut()
+            && last.problem == issue.problem
+            && last.offset + last.len == issue.offset
+            && last.node.is_none()
+            && issue.node.is_none()
+        {
+            last.len += issue.len;
+            return;
+        }
+        self.account.issues.push(issue);
+    }
+
+    /// Blank sectors followed by a valid block were inside the log: lost.
+    fn flush_blanks(&mut self) {
+        for off in std::mem::take(&mut self.pending_blank) {
+            self.add_issue(BlockIssue {
+                offset: off,
+                len: BLOCK_LEN as u64,
+                node: None,
+                sequence: None,
+                problem: BlockProblem::Blank,
+            });
+        }
+    }
+
+    /// Skips a bad region up to the next magic; returns bytes skipped.
+    fn resync(&mut self) -> io::Result<u64> {
+        self.consume(1);
+        let mut skipped = 1u64;
+        loop {
+            let hay = &self.buf[self.start..self.end];
+            if let Some(i) = hay.windows(MAGIC.len()).position(|w| w == MAGIC) {
+                self.consume(i);
+                return Ok(skipped + i as u64);
+            }
+            if self.eof {
+                let n = hay.len();
+                self.consume(n);
+                return Ok(skipped + n as u64);
+            }
+            let keep = (MAGIC.len() - 1).min(hay.len());
+            let n = hay.len() - keep;
+            self.consume(n);
+            skipped += n as u64;
+            self.fill()?;
+        }
+    }
+
+    fn end_of_image(&mut self) {
+        if self.finished {
+            return;
+        }
+        self.finished = true;
+        self.account.trailing_blank_bytes += self.pending_blank.len() as u64 * BLOCK_LEN as u64;
+        self.pending_blank.clear();
+        for (node, state) in &self.nodes {
+            if let Some(acc) = self.account.nodes.get_mut(node)
+                && let (Some(first), Some(last)) = (acc.first_sequence, acc.last_sequence)
+            {
+                acc.missing_sequences = u64::from(last - first) + 1 - state.seen.count();
+            }
+        }
+    }
+
+    /// Moves to the next valid block; false at the end of the image.
+    fn advance(&mut self) -> io::Result<bool> {
+        loop {
+            self.fill()?;
+            let avail = self.end - self.start;
+            if avail == 0 {
+                self.end_of_image();
+                return Ok(false);
+            }
+            if avail < BLOCK_LEN {
+                let rest = &self.buf[self.start..self.end];
+                if is_blank(rest) {
+                    // the image ends in erased space: nothing to lose there
+                    self.account.trailing_blank_bytes += avail as u64;
+                } else {
+                    self.flush_blanks();
+                    self.add_issue(BlockIssue {
+                        offset: self.offset,
+                        len: avail as u64,
+                        node: None,
+                        sequence: None,
+                        problem: BlockProblem::Truncated,
+                    });
+                }
+                self.consume(avail);
+                continue;
+            }
+            let sector: &[u8; BLOCK_LEN] = self.buf[self.start..self.start + BLOCK_LEN]
+                .try_into()
+                .expect("one block");
+            match parse_block(sector) {
+                Ok(view) => {
+                    let header = view.header;
+                    let state = self.nodes.entry(header.node_id).or_default();
+                    if !state.seen.insert(header.sequence) {
+                        let issue = BlockIssue {
+                            offset: self.offset,
+                            len: BLOCK_LEN as u64,
+                            node: Some(header.node_id),
+                            sequence: Some(header.sequence),
+                            problem: BlockProblem::Duplicate,
+                        };
+                        self.flush_blanks();
+                        self.add_issue(issue);
+                        self.consume(BLOCK_LEN);
+                        continue;
+                    }
+                    let late = state.max_sequence.is_some_and(|m| header.sequence < m);
+                    let reference = state
+                        .last_anchor_ms
+                        .unwrap_or(u64::from(header.anchor_time_ms));
+                    let anchor = unwrap_near(reference, u64::from(header.anchor_time_ms), 32);
+                    if !late {
+                        state.max_sequence = Some(header.sequence);
+                        state.last_anchor_ms = Some(anchor);
+                    }
+                    self.current.clear();
+                    let mut by_kind = [0u64; 4];
+                    let mut lost_on_node = 0u64;
+                    for record in view.records() {
+                        by_kind[record.kind() as usize] += 1;
+                        if let Record::Meta(m) = &record
+                            && let Meta::Loss { count, .. } = m.meta
+                        {
+                            lost_on_node += u64::from(count);
+                        }
+                        let time_ms = unwrap_near(anchor, u64::from(record.timestamp_ms()), 16);
+                        self.current.push(TimedRecord {
+                            node: header.node_id,
+                            time_ms,
+                            record,
+                        });
+                    }
+                    self.flush_blanks();
+                    if late {
+                        self.add_issue(BlockIssue {
+                            offset: self.offset,
+                            len: BLOCK_LEN as u64,
+                            node: Some(header.node_id),
+                            sequence: Some(header.sequence),
+                            problem: BlockProblem::OutOfSequence,
+                        });
+                    }
+                    let acc = self.account.nodes.entry(header.node_id).or_default();
+                    acc.blocks += 1;
+                    for (a, b) in acc.records_by_kind.iter_mut().zip(by_kind) {
+                        *a += b;
+                    }
+                    acc.records_lost_on_node += lost_on_node;
+                    acc.first_sequence = Some(
+                        acc.first_sequence
+                            .map_or(header.sequence, |s| s.min(header.sequence)),
+                    );
+                    acc.last_sequence = Some(
+                        acc.last_sequence
+                            .map_or(header.sequence, |s| s.max(header.sequence)),
+                    );
+                    if let (Some(lo), Some(hi)) = (
+                        self.current.iter().map(|r| r.time_ms).min(),
+                        self.current.iter().map(|r| r.time_ms).max(),
+                    ) {
+                        acc.first_time_ms = Some(acc.first_time_ms.map_or(lo, |t| t.min(lo)));
+                        acc.last_time_ms = Some(acc.last_time_ms.map_or(hi, |t| t.max(hi)));
+                    }
+                    self.account.blocks_read += 1;
+                    self.account.records_decoded += self.current.len() as u64;
+                    self.current_header = Some(header);
+                    self.consume(BLOCK_LEN);
+                    return Ok(true);
+                }
+                Err(BlockError::Blank) => {
+                    self.pending_blank.push(self.offset);
+                    self.consume(BLOCK_LEN);
+                }
+                Err(e) => {
+                    self.flush_blanks();
+                    let offset = self.offset;
+                    let len = self.resync()?;
+                    self.add_issue(BlockIssue {
+                        offset,
+                        len,
+                        node: None,
+                        sequence: None,
+                        problem: BlockProblem::from_error(e),
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// Iterator over every record of an image; see [`LogDecoder::records`].
+pub struct Records<'a, R> {
+    decoder: &'a mut LogDecoder<R>,
+    index: usize,
+}
+
+impl<R: Read> Iterator for Records<'_, R> {
+    type Item = io::Result<TimedRecord>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            if let Some(r) = self.decoder.current.get(self.index) {
+                self.index += 1;
+                return Some(Ok(*r));
+            }
+            if self.decoder.finished {
+                return None;
+            }
+            self.index = 0;
+            self.decoder.current.clear();
+            match self.decoder.advance() {
+                Ok(true) => {}
+                Ok(false) => return None,
+                Err(e) => {
+                    self.decoder.finished = true;
+                    return Some(Err(e));
+                }
+            }
+        }
+    }
+}
+
+/// Decodes a whole image into memory: its records and the account.
+pub fn decode_all<R: Read>(reader: R) -> io::Result<(Vec<TimedRecord>, LogAccount)> {
+    let mut dec = LogDecoder::new(reader);
+    let mut out = Vec::new();
+    while let Some(block) = dec.next_block()? {
+        out.extend_from_slice(block.records);
+    }
+    Ok((out, dec.finish()?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seq_set_merges_ranges() {
+        let mut s = SeqSet::default();
+        for x in [5, 7, 6, 1, 2, 9] {
+            assert!(s.insert(x));
+        }
+        assert!(!s.insert(6));
+        assert_eq!(s.count(), 6);
+        assert_eq!(s.ranges.len(), 3);
+        assert!(s.insert(u32::MAX));
+        assert!(s.contains(u32::MAX));
+    }
+}
