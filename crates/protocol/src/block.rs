@@ -196,14 +196,14 @@ impl<'a> BlockBuilder<'a> {
 pub struct BlockView<'a> {
     /// The header.
     pub header: BlockHeader,
-    payload: &'a [u8],
+    sector: &'a [u8; BLOCK_LEN],
 }
 
 impl<'a> BlockView<'a> {
     /// The records in log order. Every record of a checked block decodes.
     pub fn records(&self) -> BlockRecords<'a> {
         BlockRecords {
-            reader: BitReader::new(self.payload),
+            reader: payload_reader(self.sector),
             left: self.header.record_count,
         }
     }
@@ -236,6 +236,10 @@ impl Iterator for BlockRecords<'_> {
 
 impl ExactSizeIterator for BlockRecords<'_> {}
 
+fn payload_reader(sector: &[u8; BLOCK_LEN]) -> BitReader<'_> {
+    BitReader::window(sector, HEADER_LEN * 8, (HEADER_LEN + PAYLOAD_LEN) * 8)
+}
+
 /// Whether a sector is erased (all 0x00 or all 0xFF).
 pub fn is_blank(sector: &[u8]) -> bool {
     match sector.first() {
@@ -261,17 +265,16 @@ pub fn parse_block(sector: &[u8; BLOCK_LEN]) -> Result<BlockView<'_>, BlockError
     if header.version != FORMAT_VERSION {
         return Err(BlockError::UnsupportedVersion(header.version));
     }
-    let payload = &sector[HEADER_LEN..HEADER_LEN + PAYLOAD_LEN];
     // Walk the type fields once so the iterator can never run off the payload.
-    let mut reader = BitReader::new(payload);
+    let mut reader = payload_reader(sector);
     for _ in 0..header.record_count {
-        let kind = crate::record::RecordKind::from_code((reader.peek128() >> 126) as u8);
+        let kind = crate::record::RecordKind::from_code(reader.peek2());
         if kind.bit_len() > reader.remaining() {
             return Err(BlockError::BadLayout);
         }
         reader.advance(kind.bit_len());
     }
-    Ok(BlockView { header, payload })
+    Ok(BlockView { header, sector })
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 //! problem, scans forward for the next magic (at any byte offset, so images
 //! with inserted or missing bytes resynchronise too) and carries on.
 
-use crate::block::{BLOCK_LEN, BlockError, BlockHeader, MAGIC, is_blank, parse_block};
+use crate::block::{BLOCK_LEN, BlockError, BlockHeader, BlockView, MAGIC, is_blank, parse_block};
 use crate::record::{Meta, Record, RecordKind};
 use crate::time::unwrap_near;
 use std::collections::BTreeMap;
@@ -186,6 +186,13 @@ impl SeqSet {
 
     /// Inserts; false if already present.
     fn insert(&mut self, s: u32) -> bool {
+        // the common case: the next block of a growing run
+        if let Some(mut last) = self.ranges.last_entry()
+            && last.get().checked_add(1) == Some(s)
+        {
+            *last.get_mut() = s;
+            return true;
+        }
         if self.contains(s) {
             return false;
         }
@@ -453,23 +460,7 @@ impl<R: Read> LogDecoder<R> {
                         state.max_sequence = Some(header.sequence);
                         state.last_anchor_ms = Some(anchor);
                     }
-                    self.current.clear();
-                    let mut by_kind = [0u64; 4];
-                    let mut lost_on_node = 0u64;
-                    for record in view.records() {
-                        by_kind[record.kind() as usize] += 1;
-                        if let Record::Meta(m) = &record
-                            && let Meta::Loss { count, .. } = m.meta
-                        {
-                            lost_on_node += u64::from(count);
-                        }
-                        let time_ms = unwrap_near(anchor, u64::from(record.timestamp_ms()), 16);
-                        self.current.push(TimedRecord {
-                            node: header.node_id,
-                            time_ms,
-                            record,
-                        });
-                    }
+                    let tally = decode_into(&view, anchor, &mut self.current);
                     self.flush_blanks();
                     if late {
                         self.add_issue(BlockIssue {
@@ -481,26 +472,7 @@ impl<R: Read> LogDecoder<R> {
                         });
                     }
                     let acc = self.account.nodes.entry(header.node_id).or_default();
-                    acc.blocks += 1;
-                    for (a, b) in acc.records_by_kind.iter_mut().zip(by_kind) {
-                        *a += b;
-                    }
-                    acc.records_lost_on_node += lost_on_node;
-                    acc.first_sequence = Some(
-                        acc.first_sequence
-                            .map_or(header.sequence, |s| s.min(header.sequence)),
-                    );
-                    acc.last_sequence = Some(
-                        acc.last_sequence
-                            .map_or(header.sequence, |s| s.max(header.sequence)),
-                    );
-                    if let (Some(lo), Some(hi)) = (
-                        self.current.iter().map(|r| r.time_ms).min(),
-                        self.current.iter().map(|r| r.time_ms).max(),
-                    ) {
-                        acc.first_time_ms = Some(acc.first_time_ms.map_or(lo, |t| t.min(lo)));
-                        acc.last_time_ms = Some(acc.last_time_ms.map_or(hi, |t| t.max(hi)));
-                    }
+                    tally.add_to(acc, header.sequence);
                     self.account.blocks_read += 1;
                     self.account.records_decoded += self.current.len() as u64;
                     self.current_header = Some(header);
@@ -525,6 +497,60 @@ impl<R: Read> LogDecoder<R> {
                 }
             }
         }
+    }
+}
+
+/// What one block added to its node's account.
+struct BlockTally {
+    by_kind: [u64; 4],
+    lost_on_node: u64,
+    time_range_ms: Option<(u64, u64)>,
+}
+
+impl BlockTally {
+    fn add_to(&self, acc: &mut NodeAccount, sequence: u32) {
+        acc.blocks += 1;
+        for (a, b) in acc.records_by_kind.iter_mut().zip(self.by_kind) {
+            *a += b;
+        }
+        acc.records_lost_on_node += self.lost_on_node;
+        acc.first_sequence = Some(acc.first_sequence.map_or(sequence, |s| s.min(sequence)));
+        acc.last_sequence = Some(acc.last_sequence.map_or(sequence, |s| s.max(sequence)));
+        if let Some((lo, hi)) = self.time_range_ms {
+            acc.first_time_ms = Some(acc.first_time_ms.map_or(lo, |t| t.min(lo)));
+            acc.last_time_ms = Some(acc.last_time_ms.map_or(hi, |t| t.max(hi)));
+        }
+    }
+}
+
+/// Decodes a checked block's records with absolute node time into `out`
+/// (cleared first): the hot loop of the decoder.
+fn decode_into(view: &BlockView<'_>, anchor_ms: u64, out: &mut Vec<TimedRecord>) -> BlockTally {
+    out.clear();
+    let node = view.header.node_id;
+    let mut by_kind = [0u64; 4];
+    let mut lost_on_node = 0u64;
+    let (mut lo, mut hi) = (u64::MAX, 0u64);
+    for record in view.records() {
+        by_kind[record.kind() as usize] += 1;
+        if let Record::Meta(m) = &record
+            && let Meta::Loss { count, .. } = m.meta
+        {
+            lost_on_node += u64::from(count);
+        }
+        let time_ms = unwrap_near(anchor_ms, u64::from(record.timestamp_ms()), 16);
+        lo = lo.min(time_ms);
+        hi = hi.max(time_ms);
+        out.push(TimedRecord {
+            node,
+            time_ms,
+            record,
+        });
+    }
+    BlockTally {
+        by_kind,
+        lost_on_node,
+        time_range_ms: (!out.is_empty()).then_some((lo, hi)),
     }
 }
 

@@ -10,7 +10,7 @@ mod meta;
 
 pub use meta::{ConfigKey, EventKind, LossReason, Meta, MetaRecord};
 
-use crate::bits::{BitWriter, field};
+use crate::bits::{BitWriter, FieldPacker, Window};
 use core::fmt;
 
 /// Bits per ADC sample on the node (the UC3B's 10-bit converter).
@@ -117,7 +117,7 @@ pub enum Record {
 pub enum RecordError {
     /// A 10-bit ADC field holds a value above [`ADC_MAX`].
     AdcOutOfRange {
-        /// Which field ("gyro[1]", "acc[2]", ...).
+        /// Which field (`"gyro[1]"`, `"acc[2]"`, ...).
         field: &'static str,
         /// The offending value.
         value: u16,
@@ -125,8 +125,6 @@ pub enum RecordError {
     /// A meta kind code that does not fit its 6-bit field or that collides
     /// with a known kind.
     BadMetaKind(u8),
-    /// A meta payload wider than 48 bits.
-    MetaPayloadTooWide,
 }
 
 impl fmt::Display for RecordError {
@@ -136,7 +134,6 @@ impl fmt::Display for RecordError {
                 write!(f, "{field} = {value} does not fit a 10-bit ADC field")
             }
             Self::BadMetaKind(k) => write!(f, "meta kind {k} is not a free 6-bit code"),
-            Self::MetaPayloadTooWide => write!(f, "meta payload wider than 48 bits"),
         }
     }
 }
@@ -167,39 +164,39 @@ impl ImuRecord {
         Ok(())
     }
 
-    fn write(&self, w: &mut BitWriter<'_>) {
+    fn pack(&self, w: &mut FieldPacker) {
         for v in self.gyro.iter().chain(self.acc.iter()) {
-            w.write(u64::from(*v), ADC_BITS);
+            w.push(u64::from(*v), ADC_BITS);
         }
-        w.write(u64::from(self.timestamp_ms), 16);
+        w.push(u64::from(self.timestamp_ms), 16);
     }
 
     #[inline]
-    fn read(window: u128) -> Self {
-        let ch = |i: u32| field(window, 2 + i * ADC_BITS, ADC_BITS) as u16;
+    fn read(window: Window) -> Self {
+        let ch = |i: u32| window.field(2 + i * ADC_BITS, ADC_BITS) as u16;
         Self {
             gyro: [ch(0), ch(1), ch(2)],
             acc: [ch(3), ch(4), ch(5)],
-            timestamp_ms: field(window, 62, 16) as u16,
+            timestamp_ms: window.field(62, 16) as u16,
         }
     }
 }
 
 impl CompassRecord {
-    fn write(&self, w: &mut BitWriter<'_>) {
-        w.write(u64::from(self.heading_decideg), 16);
-        w.write(u64::from(self.pitch_decideg as u16), 16);
-        w.write(u64::from(self.roll_decideg as u16), 16);
-        w.write(u64::from(self.timestamp_ms), 16);
+    fn pack(&self, w: &mut FieldPacker) {
+        w.push(u64::from(self.heading_decideg), 16);
+        w.push(u64::from(self.pitch_decideg as u16), 16);
+        w.push(u64::from(self.roll_decideg as u16), 16);
+        w.push(u64::from(self.timestamp_ms), 16);
     }
 
     #[inline]
-    fn read(window: u128) -> Self {
+    fn read(window: Window) -> Self {
         Self {
-            heading_decideg: field(window, 2, 16) as u16,
-            pitch_decideg: field(window, 18, 16) as u16 as i16,
-            roll_decideg: field(window, 34, 16) as u16 as i16,
-            timestamp_ms: field(window, 50, 16) as u16,
+            heading_decideg: window.field(2, 16) as u16,
+            pitch_decideg: window.field(18, 16) as u16 as i16,
+            roll_decideg: window.field(34, 16) as u16 as i16,
+            timestamp_ms: window.field(50, 16) as u16,
         }
     }
 }
@@ -224,6 +221,16 @@ impl Record {
         }
     }
 
+    /// The same record with another timestamp.
+    pub const fn with_timestamp(mut self, timestamp_ms: u16) -> Self {
+        match &mut self {
+            Self::High(r) | Self::Low(r) => r.timestamp_ms = timestamp_ms,
+            Self::Compass(r) => r.timestamp_ms = timestamp_ms,
+            Self::Meta(r) => r.timestamp_ms = timestamp_ms,
+        }
+        self
+    }
+
     /// Length in bits, type included.
     pub const fn bit_len(&self) -> usize {
         self.kind().bit_len()
@@ -240,19 +247,22 @@ impl Record {
 
     /// Appends the record to a bit stream. Validate first.
     pub(crate) fn write(&self, w: &mut BitWriter<'_>) {
-        w.write(self.kind() as u64, 2);
+        let mut p = FieldPacker::default();
+        p.push(self.kind() as u64, 2);
         match self {
-            Self::High(r) | Self::Low(r) => r.write(w),
-            Self::Compass(r) => r.write(w),
-            Self::Meta(r) => r.write(w),
+            Self::High(r) | Self::Low(r) => r.pack(&mut p),
+            Self::Compass(r) => r.pack(&mut p),
+            Self::Meta(r) => r.pack(&mut p),
         }
+        let (bits, nbits) = p.finish();
+        w.write_left_aligned(bits, nbits);
     }
 
     /// Decodes a record from a left-aligned 128-bit window. Every bit pattern
     /// decodes to some record; the window must hold at least `bit_len` bits.
     #[inline]
-    pub(crate) fn read(window: u128) -> Self {
-        match RecordKind::from_code((window >> 126) as u8) {
+    pub(crate) fn read(window: Window) -> Self {
+        match RecordKind::from_code((window.hi >> 62) as u8) {
             RecordKind::High => Self::High(ImuRecord::read(window)),
             RecordKind::Low => Self::Low(ImuRecord::read(window)),
             RecordKind::Compass => Self::Compass(CompassRecord::read(window)),

@@ -7,21 +7,12 @@
 #[inline]
 pub const fn unwrap_near(reference: u64, low: u64, bits: u32) -> u64 {
     let modulus = 1u64 << bits;
-    let mask = modulus - 1;
-    let half = modulus / 2;
-    let base = reference & !mask;
-    let candidate = base | (low & mask);
-    // candidate - reference, as a signed distance in (-modulus, modulus)
-    if candidate > reference {
-        if candidate - reference > half && candidate >= modulus {
-            candidate - modulus
-        } else {
-            candidate
-        }
-    } else if reference - candidate >= half {
-        candidate + modulus
+    let forward = low.wrapping_sub(reference) & (modulus - 1);
+    let backward = modulus - forward;
+    if forward > modulus / 2 && reference >= backward {
+        reference - backward
     } else {
-        candidate
+        reference + forward
     }
 }
 

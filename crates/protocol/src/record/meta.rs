@@ -3,7 +3,7 @@
 //! timestamp, 48-bit payload), so a reader can skip kinds it does not know.
 
 use super::RecordError;
-use crate::bits::{BitWriter, field};
+use crate::bits::{FieldPacker, Window};
 
 /// What happened at the base station, forwarded to every node's log.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -142,8 +142,8 @@ pub enum Meta {
     Unknown {
         /// 6-bit kind code (≥ [`Meta::FIRST_FREE_KIND`]).
         kind: u8,
-        /// 48-bit payload.
-        payload: u64,
+        /// The 48-bit payload, MSB first.
+        payload: [u8; 6],
     },
 }
 
@@ -164,13 +164,10 @@ impl Meta {
     }
 
     pub(crate) fn check(&self) -> Result<(), RecordError> {
-        if let Self::Unknown { kind, payload } = *self {
-            if !(Self::FIRST_FREE_KIND..64).contains(&kind) {
-                return Err(RecordError::BadMetaKind(kind));
-            }
-            if payload >> 48 != 0 {
-                return Err(RecordError::MetaPayloadTooWide);
-            }
+        if let Self::Unknown { kind, .. } = *self
+            && !(Self::FIRST_FREE_KIND..64).contains(&kind)
+        {
+            return Err(RecordError::BadMetaKind(kind));
         }
         Ok(())
     }
@@ -190,7 +187,10 @@ impl Meta {
                     | u64::from(raw[2] as u16)
             }
             Self::Loss { reason, count } => hi16_lo32(reason.code(), count),
-            Self::Unknown { payload, .. } => payload,
+            Self::Unknown { payload, .. } => {
+                let [a, b, c, d, e, f] = payload;
+                u64::from_be_bytes([0, 0, a, b, c, d, e, f])
+            }
         }
     }
 
@@ -221,7 +221,13 @@ impl Meta {
                 reason: LossReason::from_code(hi),
                 count: lo,
             },
-            kind => Self::Unknown { kind, payload: p },
+            kind => {
+                let [_, _, a, b, c, d, e, f] = p.to_be_bytes();
+                Self::Unknown {
+                    kind,
+                    payload: [a, b, c, d, e, f],
+                }
+            }
         }
     }
 }
@@ -236,18 +242,18 @@ pub struct MetaRecord {
 }
 
 impl MetaRecord {
-    pub(crate) fn write(&self, w: &mut BitWriter<'_>) {
-        w.write(u64::from(self.meta.kind_code()), 6);
-        w.write(u64::from(self.timestamp_ms), 16);
-        w.write(self.meta.payload(), 48);
+    pub(crate) fn pack(&self, w: &mut FieldPacker) {
+        w.push(u64::from(self.meta.kind_code()), 6);
+        w.push(u64::from(self.timestamp_ms), 16);
+        w.push(self.meta.payload(), 48);
     }
 
     #[inline]
-    pub(crate) fn read(window: u128) -> Self {
-        let kind = field(window, 2, 6) as u8;
+    pub(crate) fn read(window: Window) -> Self {
+        let kind = window.field(2, 6) as u8;
         Self {
-            timestamp_ms: field(window, 8, 16) as u16,
-            meta: Meta::from_parts(kind, field(window, 24, 48)),
+            timestamp_ms: window.field(8, 16) as u16,
+            meta: Meta::from_parts(kind, window.field(24, 48)),
         }
     }
 }

@@ -1,0 +1,249 @@
+//! Damaged images: flipped bits, truncation, zeroed, duplicated, reordered
+//! and shifted blocks. Every intact block's records come back exactly, every
+//! damaged region is in the account with its reason, nothing panics, and
+//! every byte is accounted for.
+
+mod strategies;
+
+use inkine_protocol::{
+    BLOCK_LEN, BlockBuilder, BlockProblem, ImuRecord, LogAccount, LogDecoder, Record, TimedRecord,
+    decode_all,
+};
+use proptest::prelude::*;
+
+/// An image of `n` blocks of node 7, and each block's records.
+fn image(n: usize) -> (Vec<u8>, Vec<Vec<Record>>) {
+    let mut out = Vec::with_capacity(n * BLOCK_LEN);
+    let mut per_block = Vec::new();
+    let mut t: u32 = 60_000;
+    for seq in 0..n {
+        let mut buf = [0u8; BLOCK_LEN];
+        let mut b = BlockBuilder::new(&mut buf, 7, seq as u32, t);
+        let mut recs = Vec::new();
+        loop {
+            let v = (t % 1024) as u16;
+            let r = Record::High(ImuRecord {
+                gyro: [v, 1, 2],
+                acc: [3, v, 5],
+                timestamp_ms: t as u16,
+            });
+            if b.push(&r).is_err() {
+                break;
+            }
+            recs.push(r);
+            t += 1;
+        }
+        b.finish();
+        out.extend_from_slice(&buf);
+        per_block.push(recs);
+    }
+    (out, per_block)
+}
+
+fn decode(bytes: &[u8]) -> (Vec<TimedRecord>, LogAccount) {
+    decode_all(bytes).expect("in-memory reads do not fail")
+}
+
+/// Every byte is in a delivered block, a lost region, or trailing blank space.
+fn assert_bytes_accounted(a: &LogAccount) {
+    let lost: u64 = a
+        .issues
+        .iter()
+        .filter(|i| !i.records_kept())
+        .map(|i| i.len)
+        .sum();
+    assert_eq!(
+        a.blocks_read * BLOCK_LEN as u64 + lost + a.trailing_blank_bytes,
+        a.bytes_read,
+        "{a:#?}"
+    );
+}
+
+fn records_of(blocks: &[Vec<Record>], which: impl Iterator<Item = usize>) -> Vec<Record> {
+    which.flat_map(|i| blocks[i].iter().copied()).collect()
+}
+
+fn plain(records: &[TimedRecord]) -> Vec<Record> {
+    records.iter().map(|r| r.record).collect()
+}
+
+#[test]
+fn clean_image_decodes_exactly_with_absolute_times() {
+    let (img, blocks) = image(40);
+    let (recs, acc) = decode(&img);
+    assert!(acc.issues.is_empty());
+    assert_eq!(plain(&recs), records_of(&blocks, 0..40));
+    // 60 000 + k: the 16-bit timestamps wrap at 65 536 and are unwrapped
+    for (k, r) in recs.iter().enumerate() {
+        assert_eq!(r.time_ms, 60_000 + k as u64);
+        assert_eq!(r.node, 7);
+    }
+    let node = &acc.nodes[&7];
+    assert_eq!(node.blocks, 40);
+    assert_eq!(node.missing_sequences, 0);
+    assert_eq!(node.first_time_ms, Some(60_000));
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn flipped_bit_costs_one_block() {
+    let (mut img, blocks) = image(10);
+    img[3 * BLOCK_LEN + 200] ^= 0x04;
+    img[6 * BLOCK_LEN + 1] ^= 0x80; // in the magic
+    let (recs, acc) = decode(&img);
+    assert_eq!(
+        plain(&recs),
+        records_of(&blocks, (0..10).filter(|&i| i != 3 && i != 6))
+    );
+    assert_eq!(acc.issues.len(), 2);
+    assert_eq!(acc.issues[0].problem, BlockProblem::BadCrc);
+    assert_eq!(acc.issues[0].offset, 3 * BLOCK_LEN as u64);
+    assert_eq!(acc.issues[0].len, BLOCK_LEN as u64);
+    assert_eq!(acc.issues[1].problem, BlockProblem::BadMagic);
+    assert_eq!(acc.blocks_lost(), 2);
+    assert_eq!(acc.nodes[&7].missing_sequences, 2);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn truncation_loses_only_the_partial_block() {
+    let (img, blocks) = image(5);
+    for cut in [1, 100, BLOCK_LEN - 1, BLOCK_LEN, 3 * BLOCK_LEN + 17] {
+        let part = &img[..img.len() - cut];
+        let (recs, acc) = decode(part);
+        let whole = part.len() / BLOCK_LEN;
+        assert_eq!(plain(&recs), records_of(&blocks, 0..whole), "cut {cut}");
+        if part.len() % BLOCK_LEN != 0 {
+            let last = acc.issues.last().expect("an issue");
+            assert_eq!(last.problem, BlockProblem::Truncated);
+            assert_eq!(last.len, (part.len() % BLOCK_LEN) as u64);
+        } else {
+            assert!(acc.issues.is_empty());
+        }
+        assert_bytes_accounted(&acc);
+    }
+}
+
+#[test]
+fn zeroed_block_inside_is_lost_but_trailing_blank_space_is_not() {
+    let (mut img, blocks) = image(6);
+    img[2 * BLOCK_LEN..3 * BLOCK_LEN].fill(0);
+    img.extend(std::iter::repeat_n(0xFF, 4 * BLOCK_LEN + 100)); // erased card after the log
+    let (recs, acc) = decode(&img);
+    assert_eq!(
+        plain(&recs),
+        records_of(&blocks, [0, 1, 3, 4, 5].into_iter())
+    );
+    assert_eq!(acc.issues.len(), 1);
+    assert_eq!(acc.issues[0].problem, BlockProblem::Blank);
+    assert_eq!(acc.trailing_blank_bytes, 4 * BLOCK_LEN as u64 + 100);
+    assert_eq!(acc.nodes[&7].missing_sequences, 1);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn duplicated_block_is_dropped_once() {
+    let (img, blocks) = image(5);
+    let mut dup = img[..3 * BLOCK_LEN].to_vec();
+    dup.extend_from_slice(&img[2 * BLOCK_LEN..3 * BLOCK_LEN]); // block 2 written twice
+    dup.extend_from_slice(&img[3 * BLOCK_LEN..]);
+    let (recs, acc) = decode(&dup);
+    assert_eq!(plain(&recs), records_of(&blocks, 0..5));
+    assert_eq!(acc.issues.len(), 1);
+    assert_eq!(acc.issues[0].problem, BlockProblem::Duplicate);
+    assert_eq!(acc.issues[0].sequence, Some(2));
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn reordered_blocks_are_kept_and_flagged() {
+    let (img, blocks) = image(5);
+    let order = [0, 1, 3, 2, 4];
+    let swapped: Vec<u8> = order
+        .iter()
+        .flat_map(|&i| img[i * BLOCK_LEN..(i + 1) * BLOCK_LEN].to_vec())
+        .collect();
+    let (recs, acc) = decode(&swapped);
+    assert_eq!(plain(&recs), records_of(&blocks, order.into_iter()));
+    assert_eq!(acc.issues.len(), 1);
+    assert_eq!(acc.issues[0].problem, BlockProblem::OutOfSequence);
+    assert!(acc.issues[0].records_kept());
+    assert_eq!(acc.blocks_lost(), 0);
+    assert_eq!(acc.nodes[&7].missing_sequences, 0);
+    // a late block still carries its own absolute time
+    let late = &recs[3 * blocks[0].len()];
+    assert_eq!(late.time_ms, 60_000 + 2 * blocks[0].len() as u64);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn shifted_image_resynchronises() {
+    let (img, blocks) = image(6);
+    let mut shifted = img[..2 * BLOCK_LEN].to_vec();
+    shifted.extend_from_slice(b"garbage!!"); // bytes inserted by a bad copy
+    shifted.extend_from_slice(&img[2 * BLOCK_LEN..4 * BLOCK_LEN + 300]); // and some lost
+    shifted.extend_from_slice(&img[5 * BLOCK_LEN..]);
+    let (recs, acc) = decode(&shifted);
+    assert_eq!(
+        plain(&recs),
+        records_of(&blocks, [0, 1, 2, 3, 5].into_iter())
+    );
+    assert_eq!(acc.nodes[&7].missing_sequences, 1);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn streams_through_a_reader_in_small_pieces() {
+    // a reader that returns at most 7 bytes per call
+    struct Trickle<'a>(&'a [u8]);
+    impl std::io::Read for Trickle<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            let n = buf.len().min(7).min(self.0.len());
+            buf[..n].copy_from_slice(&self.0[..n]);
+            self.0 = &self.0[n..];
+            Ok(n)
+        }
+    }
+    let (img, blocks) = image(300);
+    let mut dec = LogDecoder::new(Trickle(&img));
+    let got: Vec<Record> = dec.records().map(|r| r.expect("read").record).collect();
+    assert_eq!(got, records_of(&blocks, 0..300));
+    assert_eq!(dec.account().bytes_read, img.len() as u64);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn arbitrary_bytes_never_panic_and_are_accounted(bytes in proptest::collection::vec(any::<u8>(), 0..4000)) {
+        let (_, acc) = decode(&bytes);
+        assert_bytes_accounted(&acc);
+    }
+
+    #[test]
+    fn arbitrary_bytes_with_magic_never_panic(chunks in proptest::collection::vec((any::<bool>(), proptest::collection::vec(any::<u8>(), 0..600)), 0..12)) {
+        let mut bytes = Vec::new();
+        for (magic, chunk) in chunks {
+            if magic { bytes.extend_from_slice(b"IKLG\x01"); }
+            bytes.extend(chunk);
+        }
+        let (_, acc) = decode(&bytes);
+        assert_bytes_accounted(&acc);
+    }
+
+    #[test]
+    fn random_damage_spares_every_intact_block(hits in proptest::collection::vec((0usize..20 * BLOCK_LEN, any::<u8>()), 1..8)) {
+        let (mut img, blocks) = image(20);
+        let pristine = img.clone();
+        for (pos, x) in hits {
+            img[pos] ^= x | 1;
+        }
+        let (recs, acc) = decode(&img);
+        let intact: Vec<usize> = (0..20)
+            .filter(|&i| img[i * BLOCK_LEN..(i + 1) * BLOCK_LEN] == pristine[i * BLOCK_LEN..(i + 1) * BLOCK_LEN])
+            .collect();
+        prop_assert_eq!(plain(&recs), records_of(&blocks, intact.iter().copied()));
+        prop_assert_eq!(acc.nodes.get(&7).map_or(0, |n| n.blocks) as usize, intact.len());
+        assert_bytes_accounted(&acc);
+    }
+}
