@@ -1,0 +1,2 @@
+//! Placeholder until the stream assembly lands.
+fn main() {}

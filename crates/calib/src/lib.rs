@@ -1,0 +1,35 @@
+//! Calibration for inkine: from a node's raw 10-bit ADC counts to a
+//! time-aligned 1 kHz stream of SI units.
+//!
+//! | module | what it holds |
+//! |---|---|
+//! | [`model`] | the calibration of a node: per sensor and axis slope, offset, offset sigma; magnetometer; [`CalibrationSet`] |
+//! | [`full_model`] | the optional full 3×3 model (scale, cross-axis, offset) |
+//! | [`mounting`] | node frame → segment frame: the nominal [`AxisMap`] and the measured offset |
+//! | [`procedure`] | the fits: gyro rates, accelerometer poses and drill, offset recalibration, density check, 3×3, alignment |
+//! | [`mod@apply`] | counts → SI for each record; compass → orientation; magnetometer → µT |
+//! | [`merge`] | the high/low range hand-over (thesis 4.4, symmetric in \|value\|) |
+//! | [`upsample`] | low range 333 Hz → 1 kHz on each axis' true sample instants, linear or cubic |
+//! | [`stream`] | the output: [`NodeStream`], what fusion consumes |
+//! | [`assemble`] | records + calibration → [`NodeStream`] |
+//!
+//! The count convention, shared with the simulator:
+//! `counts = offset_counts + slope_counts_per_si × value_si`, rounded and
+//! clamped to 0..=1023, `value_si` along the channel's axis in the node
+//! frame. Frames and quaternions are `inkine-frames`' (body-to-world,
+//! Hamilton, y up).
+
+pub mod apply;
+pub mod error;
+pub mod full_model;
+pub mod model;
+pub mod mounting;
+pub mod procedure;
+
+pub use error::{FitError, ModelError, Sign};
+pub use full_model::FullModel;
+pub use model::{
+    CalibrationSet, ChannelCal, MagnetometerCal, NodeCalibration, STANDARD_GRAVITY_M_S2, Sensor,
+    SensorCal,
+};
+pub use mounting::{AxisMap, Mounting, SignedAxis};
