@@ -1,0 +1,3 @@
+//! Placeholder until the pitch generator lands.
+
+fn main() {}
