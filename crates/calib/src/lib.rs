@@ -20,16 +20,25 @@
 //! Hamilton, y up).
 
 pub mod apply;
+pub mod assemble;
 pub mod error;
 pub mod full_model;
+pub mod merge;
 pub mod model;
 pub mod mounting;
 pub mod procedure;
+pub mod stream;
+pub mod upsample;
 
+pub use apply::{CompassRangeError, ImuSi, compass_to_orientation, imu_to_si};
+pub use assemble::{StreamError, StreamSettings, assemble_node_stream};
 pub use error::{FitError, ModelError, Sign};
 pub use full_model::FullModel;
+pub use merge::{MergeSettings, RangeMerger, RangeSource};
 pub use model::{
     CalibrationSet, ChannelCal, MagnetometerCal, NodeCalibration, STANDARD_GRAVITY_M_S2, Sensor,
     SensorCal,
 };
 pub use mounting::{AxisMap, Mounting, SignedAxis};
+pub use stream::{AxisFlags, Gap, NodeStream, SampleFlags, StreamAccount, StreamSample};
+pub use upsample::{Interpolation, UpsampleSettings};
