@@ -1,0 +1,17 @@
+//! Sensor fusion for inkine: from calibrated SI streams to orientations, framed gestures
+//! and (in the ragdoll modules) joint loads.
+//!
+//! - [`frames`]: the project's frame and quaternion convention (re-export of
+//!   `inkine-frames`, which is its own crate because calibration needs it too).
+//! - [`orientation`]: the per-node orientation filter (error-state quaternion Kalman
+//!   filter with gyro bias, gravity, magnetometer or compass updates), the thesis'
+//!   quaternion Kalman filter re-derived, and the offline forward-backward smoother.
+//! - [`framing`]: finding gestures between rest periods (thesis 4.1.2).
+//!
+//! Every stage runs alone: a user can run the orientation filter on any SI stream
+//! without framing it, or frame a recording without filtering it.
+
+pub use inkine_frames as frames;
+
+pub mod framing;
+pub mod orientation;

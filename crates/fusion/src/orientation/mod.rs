@@ -1,0 +1,55 @@
+//! Orientation estimation, one concept per file:
+//!
+//! | file | concept |
+//! |---|---|
+//! | `settings.rs` | [`Settings`], [`HeadingSource`]: every tunable, with its default |
+//! | `filter.rs` | [`OrientationFilter`]: the online error-state quaternion Kalman filter |
+//! | `covariance.rs` | [`ErrorState`]: attitude/bias error covariance, propagation, updates |
+//! | `integrate.rs` | [`rotation_increment`], [`GyroIntegrator`]: gyro integration, the gyro-only baseline |
+//! | `initial.rs` | [`orientation_at_rest`], [`HeadingInput`]: orientation from gravity and heading |
+//! | `rest.rs` | [`RestDetector`]: rest windows for the zero-rate bias update |
+//! | `magnetic.rs` | [`MagneticReference`]: magnetic-disturbance gate |
+//! | `diagnostics.rs` | [`Flags`], [`Counters`] |
+//! | `thesis_kalman.rs` | [`ThesisKalman`]: the thesis' 4-state filter (4.3.1), re-derived and fixed |
+//! | `smoother.rs` | [`smooth`]: offline forward-backward smoothing over a gesture |
+//!
+//! Inputs are SI (rad/s, m/s², any unit for the magnetic field), node axes; outputs
+//! are node-to-world orientations in the [`crate::frames`] convention.
+
+mod covariance;
+mod diagnostics;
+mod filter;
+mod initial;
+mod integrate;
+mod magnetic;
+mod rest;
+mod settings;
+mod smoother;
+mod thesis_kalman;
+
+pub use covariance::ErrorState;
+pub use diagnostics::{Counters, Flags};
+pub use filter::OrientationFilter;
+pub use initial::{HeadingInput, heading_residual, orientation_at_rest, shortest_arc};
+pub use integrate::{GyroIntegrator, rotation_increment};
+pub use magnetic::{MagVerdict, MagneticReference};
+pub use rest::{RestDetector, RestWindow};
+pub use settings::{HeadingSource, Settings};
+pub use smoother::{Sample, smooth};
+pub use thesis_kalman::ThesisKalman;
+
+#[cfg(test)]
+pub(crate) mod tests_support {
+    use inkine_frames::Orientation;
+    use nalgebra::{Quaternion, UnitQuaternion};
+    use proptest::prelude::*;
+
+    /// Any unit quaternion.
+    pub(crate) fn any_orientation() -> impl Strategy<Value = Orientation> {
+        prop::array::uniform4(-1.0f64..1.0)
+            .prop_filter("norm away from 0", |c| {
+                c.iter().map(|v| v * v).sum::<f64>() > 1e-3
+            })
+            .prop_map(|c| UnitQuaternion::from_quaternion(Quaternion::new(c[0], c[1], c[2], c[3])))
+    }
+}

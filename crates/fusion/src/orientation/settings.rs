@@ -1,0 +1,136 @@
+//! The orientation filter's settings: noise models, gates and modes, with documented
+//! defaults chosen for the inkine node (10-bit ADC, ±300 °/s / ±6 g low range) at 1 kHz.
+
+use inkine_frames::CompassFrame;
+
+/// Which sensor supplies the heading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HeadingSource {
+    /// 9-axis: the raw magnetometer (HMC6343 command 0x45), tilt-compensated by this
+    /// filter's own attitude, with magnetic-disturbance rejection. The default.
+    #[default]
+    Magnetometer,
+    /// The HMC6343's own heading/pitch/roll, used only while the node is quasi-static
+    /// (its tilt comes from its own accelerometer, wrong during motion; thesis 6.1).
+    /// Only its heading is fused: the node's accelerometer, averaged at 1 kHz, gives
+    /// the tilt at least as well.
+    Compass,
+    /// 6-axis: no heading reference; heading drifts with the residual gyro bias.
+    None,
+}
+
+/// Every tunable of [`crate::orientation::OrientationFilter`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Heading reference. Default [`HeadingSource::Magnetometer`].
+    pub heading_source: HeadingSource,
+    /// Where magnetic north lies in the world. Default: world +z.
+    pub compass_frame: CompassFrame,
+    /// Gyroscope white-noise density, rad/s/√Hz. Default 0.002 rad/s/√Hz, about the
+    /// quantisation plus white noise of the low-range gyro at 1 kHz (0.06 rad/s per
+    /// sample).
+    pub gyro_noise_density_rad_s_sqrt_hz: f64,
+    /// Gyroscope bias random walk, rad/s/√s. Default 1e-4 rad/s/√s.
+    pub gyro_bias_random_walk_rad_s_sqrt_s: f64,
+    /// Prior standard deviation of the gyro bias, rad/s. Default 0.05 rad/s (≈ 3 °/s,
+    /// a fraction of one LSB of the high-range gyro).
+    pub gyro_bias_prior_rad_s: f64,
+    /// Accelerometer white noise, m/s² per sample. Default 0.15 m/s² (a bit more than
+    /// one LSB of the low-range accelerometer).
+    pub acc_noise_m_s2: f64,
+    /// Time over which accelerometer samples are averaged (in the world frame) before
+    /// one gravity update, s. Default 0.01 s.
+    pub acc_window_s: f64,
+    /// A window is used for gravity correction only if every sample's |f| is within
+    /// this fraction of g. Default 0.05 (the high-g rejection gate).
+    pub gravity_gate: f64,
+    /// Extra direction noise, rad, added to a gravity update per unit of relative
+    /// |f| − g deviation of the window mean, to discount slow dynamic acceleration.
+    /// Default 2.0 rad (a 1 % deviation adds 0.02 rad ≈ 1.1°).
+    pub gravity_dynamic_noise_rad: f64,
+    /// Floor of the gravity direction noise, rad: the slow sway and vibration no
+    /// averaging removes. Default 0.01 rad (0.57°).
+    pub gravity_noise_floor_rad: f64,
+    /// Heading noise of one magnetometer or compass sample, rad. Default 0.02 rad (≈ 1°).
+    pub heading_noise_rad: f64,
+    /// The compass is used only while the node turns slower than this, rad/s, and the
+    /// last accelerometer window passed the gravity gate (its tilt, and so its
+    /// tilt-compensated heading, is only right when the node is quasi-static).
+    /// Default 0.5 rad/s.
+    pub compass_max_rate_rad_s: f64,
+    /// Magnetometer samples whose norm differs from the reference by more than this
+    /// fraction are rejected as disturbed. Default 0.1.
+    pub mag_norm_gate: f64,
+    /// ... or whose dip angle differs from the reference by more than this, rad.
+    /// Default 10° (0.1745 rad).
+    pub mag_dip_gate_rad: f64,
+    /// After this long with every magnetometer sample rejected, the reference is reset
+    /// to the current field (the environment changed, not a transient). Default 20 s.
+    pub mag_reject_timeout_s: f64,
+    /// Rest detection: window length, s. Default 0.5 s.
+    pub rest_window_s: f64,
+    /// Rest detection: the mean raw gyro must be below this, rad/s. Default 0.15 rad/s
+    /// (8.6 °/s, above any plausible bias).
+    pub rest_max_rate_rad_s: f64,
+    /// Rest detection: per-axis gyro standard deviation below this, rad/s. Default
+    /// 0.05 rad/s.
+    pub rest_gyro_std_rad_s: f64,
+    /// Rest detection: per-axis accelerometer standard deviation below this, m/s².
+    /// Default 0.3 m/s².
+    pub rest_acc_std_m_s2: f64,
+    /// Estimate the gyro bias from rest windows (zero-rate updates). Default true.
+    pub rest_bias_estimation: bool,
+    /// Estimate the gyro bias online from the gravity and heading updates. Default true.
+    pub motion_bias_estimation: bool,
+    /// The filter reports [`crate::orientation::Flags::initialising`] until the
+    /// attitude standard deviation (tilt, and heading when a heading source exists) is
+    /// below this, rad. Default 0.05 rad (2.9°).
+    pub initialised_std_rad: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            heading_source: HeadingSource::Magnetometer,
+            compass_frame: CompassFrame::default(),
+            gyro_noise_density_rad_s_sqrt_hz: 0.002,
+            gyro_bias_random_walk_rad_s_sqrt_s: 1e-4,
+            gyro_bias_prior_rad_s: 0.05,
+            acc_noise_m_s2: 0.15,
+            acc_window_s: 0.01,
+            gravity_gate: 0.05,
+            gravity_dynamic_noise_rad: 2.0,
+            gravity_noise_floor_rad: 0.01,
+            heading_noise_rad: 0.02,
+            compass_max_rate_rad_s: 0.5,
+            mag_norm_gate: 0.1,
+            mag_dip_gate_rad: 10f64.to_radians(),
+            mag_reject_timeout_s: 20.0,
+            rest_window_s: 0.5,
+            rest_max_rate_rad_s: 0.15,
+            rest_gyro_std_rad_s: 0.05,
+            rest_acc_std_m_s2: 0.3,
+            rest_bias_estimation: true,
+            motion_bias_estimation: true,
+            initialised_std_rad: 0.05,
+        }
+    }
+}
+
+impl Settings {
+    /// The 6-axis configuration (gyro and accelerometer only).
+    pub fn six_axis() -> Self {
+        Self {
+            heading_source: HeadingSource::None,
+            ..Self::default()
+        }
+    }
+
+    /// The compass configuration (gyro, accelerometer and the HMC6343's angles).
+    pub fn compass() -> Self {
+        Self {
+            heading_source: HeadingSource::Compass,
+            ..Self::default()
+        }
+    }
+}

@@ -1,0 +1,343 @@
+//! The orientation filter on analytic motions with exactly known truth: constant-rate
+//! spins, sequences of 90° turns, static poses with a biased gyro, magnetic
+//! disturbances, high-g pulses, separate sensor rates, the thesis' filter, and the
+//! smoother.
+
+use inkine_fusion::frames::{CompassFrame, HeadingPitchRoll, Orientation, angle_between, world};
+use inkine_fusion::orientation::{
+    GyroIntegrator, HeadingInput, OrientationFilter, Sample, Settings, ThesisKalman, smooth,
+};
+use nalgebra::{UnitQuaternion, Vector3};
+
+const DT: f64 = 0.001;
+const G: f64 = world::STANDARD_GRAVITY_M_S2;
+
+/// Earth field, µT: 48 µT with a 60° dip, pointing to magnetic north (world +z).
+fn field_world() -> Vector3<f64> {
+    let dip = 60f64.to_radians();
+    (world::forward() * dip.cos() - world::up() * dip.sin()) * 48.0
+}
+
+/// A motion: rotation-rate segments (body axis × rate, duration) from an initial pose.
+struct Motion {
+    initial: Orientation,
+    segments: Vec<(Vector3<f64>, f64)>,
+}
+
+/// Truth and measurements at every 1 ms step.
+struct Run {
+    truth: Vec<Orientation>,
+    gyro: Vec<Vector3<f64>>,
+    acc: Vec<Vector3<f64>>,
+    mag: Vec<Vector3<f64>>,
+}
+
+fn simulate(m: &Motion) -> Run {
+    let mut q = m.initial;
+    let mut run = Run {
+        truth: vec![],
+        gyro: vec![],
+        acc: vec![],
+        mag: vec![],
+    };
+    for (w, dur) in &m.segments {
+        let steps = (dur / DT).round() as usize;
+        for _ in 0..steps {
+            q *= UnitQuaternion::from_scaled_axis(w * DT);
+            run.truth.push(q);
+            run.gyro.push(*w);
+            run.acc.push(q.inverse() * (world::up() * G));
+            run.mag.push(q.inverse() * field_world());
+        }
+    }
+    run
+}
+
+/// Feeds the run at gyro 1 kHz, acc every `acc_every` and mag every `mag_every`
+/// samples; returns the filter and the max and RMS error (deg) after `settle` samples.
+fn run_filter(
+    settings: Settings,
+    run: &Run,
+    gyro_bias: Vector3<f64>,
+    acc_every: usize,
+    mag_every: usize,
+    settle: usize,
+) -> (OrientationFilter, f64, f64) {
+    let mut f = OrientationFilter::new(settings);
+    let cf = settings.compass_frame;
+    let (mut max, mut sq, mut n) = (0.0f64, 0.0, 0);
+    for k in 0..run.truth.len() {
+        let acc = k.is_multiple_of(acc_every).then_some(run.acc[k]);
+        let heading = k
+            .is_multiple_of(mag_every)
+            .then(|| match settings.heading_source {
+                inkine_fusion::orientation::HeadingSource::Compass => {
+                    HeadingInput::Compass(cf.to_heading_pitch_roll(&run.truth[k]))
+                }
+                _ => HeadingInput::Magnetometer(run.mag[k]),
+            });
+        f.update(
+            &(run.gyro[k] + gyro_bias),
+            acc.as_ref(),
+            heading.as_ref(),
+            DT,
+        );
+        if k >= settle {
+            let e = angle_between(&f.orientation(), &run.truth[k]).to_degrees();
+            max = max.max(e);
+            sq += e * e;
+            n += 1;
+        }
+    }
+    (f, max, (sq / n.max(1) as f64).sqrt())
+}
+
+fn rest(s: f64) -> (Vector3<f64>, f64) {
+    (Vector3::zeros(), s)
+}
+
+fn turns() -> Motion {
+    // 90° turns about node x, y, z and a skew axis, 0.5 s each, rests between.
+    let q90 = core::f64::consts::FRAC_PI_2 / 0.5;
+    let skew = Vector3::new(1.0, 1.0, -1.0).normalize();
+    Motion {
+        initial: UnitQuaternion::from_euler_angles(0.2, -0.4, 1.0),
+        segments: vec![
+            rest(1.0),
+            (Vector3::x() * q90, 0.5),
+            rest(0.5),
+            (Vector3::y() * q90, 0.5),
+            rest(0.5),
+            (Vector3::z() * q90, 0.5),
+            rest(0.5),
+            (skew * q90, 0.5),
+            rest(1.0),
+        ],
+    }
+}
+
+#[test]
+fn constant_rate_spin_noise_free_in_every_mode() {
+    // 2 rad/s about world up (node y, with the node level), 5 s.
+    let m = Motion {
+        initial: UnitQuaternion::identity(),
+        segments: vec![rest(0.2), (Vector3::y() * 2.0, 5.0)],
+    };
+    let run = simulate(&m);
+    for settings in [
+        Settings::default(),
+        Settings::six_axis(),
+        Settings::compass(),
+    ] {
+        let (f, max, _) = run_filter(settings, &run, Vector3::zeros(), 1, 150, 50);
+        assert!(max < 0.1, "{:?}: max error {max}°", settings.heading_source);
+        assert!(
+            !f.flags().initialising
+                || settings.heading_source
+                    != inkine_fusion::orientation::HeadingSource::Magnetometer
+        );
+    }
+}
+
+#[test]
+fn ninety_degree_turns_noise_free() {
+    let run = simulate(&turns());
+    let (f, max, rms) = run_filter(Settings::default(), &run, Vector3::zeros(), 1, 150, 50);
+    assert!(max < 0.1 && rms < 0.05, "max {max}°, rms {rms}°");
+    assert!(!f.flags().initialising);
+    // The truth really turned: the end pose is far from the start.
+    assert!(angle_between(&run.truth[0], run.truth.last().unwrap()).to_degrees() > 60.0);
+}
+
+#[test]
+fn static_pose_with_biased_gyro() {
+    let m = Motion {
+        initial: UnitQuaternion::from_euler_angles(0.5, 0.3, -2.0),
+        segments: vec![rest(20.0)],
+    };
+    let run = simulate(&m);
+    let bias = Vector3::new(0.03, -0.05, 0.04); // rad/s: 1.7–2.9 °/s
+    for settings in [Settings::default(), Settings::six_axis()] {
+        let (f, max, _) = run_filter(settings, &run, bias, 1, 150, 2000);
+        let tilt_err = {
+            let up_est = f.orientation() * run.acc[0].normalize();
+            up_est.angle(&world::up()).to_degrees()
+        };
+        assert!(
+            tilt_err < 0.05,
+            "{:?}: tilt error {tilt_err}°",
+            settings.heading_source
+        );
+        assert!(
+            (f.bias_rad_s() - bias).norm() < 2e-4,
+            "{:?}: bias {:?}",
+            settings.heading_source,
+            f.bias_rad_s()
+        );
+        if settings.heading_source != inkine_fusion::orientation::HeadingSource::None {
+            assert!(max < 0.5, "9-axis max error {max}°");
+        }
+        assert!(f.flags().at_rest);
+        assert!(f.counters().rest_updates > 30);
+    }
+    // Gyro alone drifts by |b|·t.
+    let mut g = GyroIntegrator::new(m.initial);
+    for w in &run.gyro {
+        g.update(&(w + bias), DT);
+    }
+    let drift = angle_between(&g.orientation(), run.truth.last().unwrap()).to_degrees();
+    assert!(drift > 50.0, "gyro-only drift {drift}°");
+}
+
+#[test]
+fn separate_sensor_rates() {
+    // gyro 1 kHz, acc 333 Hz, magnetometer every 150 ms.
+    let run = simulate(&turns());
+    let (_, max, _) = run_filter(Settings::default(), &run, Vector3::zeros(), 3, 150, 50);
+    assert!(max < 0.1, "max {max}°");
+    // And a 100 Hz filter on every tenth sample of the same truth.
+    let m = turns();
+    let mut q = m.initial;
+    let mut f = OrientationFilter::new(Settings::default());
+    let mut worst = 0.0f64;
+    let mut t = 0usize;
+    for (w, dur) in &m.segments {
+        for _ in 0..(dur / 0.01).round() as usize {
+            q *= UnitQuaternion::from_scaled_axis(w * 0.01);
+            let acc = q.inverse() * (world::up() * G);
+            let mag = HeadingInput::Magnetometer(q.inverse() * field_world());
+            f.update(w, Some(&acc), t.is_multiple_of(15).then_some(&mag), 0.01);
+            if t > 10 {
+                worst = worst.max(angle_between(&f.orientation(), &q).to_degrees());
+            }
+            t += 1;
+        }
+    }
+    assert!(worst < 0.1, "100 Hz max {worst}°");
+}
+
+#[test]
+fn magnetic_disturbance_is_rejected() {
+    let m = Motion {
+        initial: UnitQuaternion::identity(),
+        segments: vec![rest(3.0), (Vector3::y() * 1.0, 1.0), rest(3.0)],
+    };
+    let mut run = simulate(&m);
+    // A steel object near the node from 2 s to 5 s adds 30 µT sideways.
+    for k in 2000..5000 {
+        run.mag[k] += run.truth[k].inverse() * Vector3::new(30.0, 0.0, 0.0);
+    }
+    let (f, max, _) = run_filter(Settings::default(), &run, Vector3::zeros(), 1, 150, 50);
+    assert!(max < 0.2, "max {max}° under disturbance");
+    assert!(f.counters().heading_rejections >= 15, "{:?}", f.counters());
+}
+
+#[test]
+fn high_g_pulse_is_rejected() {
+    // Static node; a 4 g linear acceleration along node z for 0.2 s.
+    let m = Motion {
+        initial: UnitQuaternion::from_euler_angles(0.1, 0.2, 0.3),
+        segments: vec![rest(6.0)],
+    };
+    let mut run = simulate(&m);
+    for k in 3000..3200 {
+        run.acc[k] += Vector3::z() * 4.0 * G;
+    }
+    let (f, max, _) = run_filter(Settings::default(), &run, Vector3::zeros(), 1, 150, 50);
+    assert!(max < 0.05, "max {max}° through the pulse");
+    assert!(f.counters().gravity_rejections >= 19, "{:?}", f.counters());
+    assert!(!f.flags().gravity_rejected, "the last window was fine");
+}
+
+#[test]
+fn compass_mode_uses_the_compass_only_when_quasi_static() {
+    let run = simulate(&turns());
+    let (f, max, _) = run_filter(Settings::compass(), &run, Vector3::zeros(), 1, 150, 50);
+    assert!(max < 0.1, "max {max}°");
+    // During the turns (1 rad/s and more) compass samples are refused.
+    assert!(f.counters().heading_rejections > 5, "{:?}", f.counters());
+    assert!(f.counters().heading_updates > 10, "{:?}", f.counters());
+}
+
+#[test]
+fn bad_samples_do_not_panic_or_corrupt() {
+    let mut f = OrientationFilter::new(Settings::default());
+    let up = Vector3::new(0.0, G, 0.0);
+    for _ in 0..100 {
+        f.update(&Vector3::zeros(), Some(&up), None, DT);
+    }
+    let q = f.orientation();
+    f.update(
+        &Vector3::new(f64::NAN, 0.0, 0.0),
+        Some(&Vector3::repeat(f64::INFINITY)),
+        None,
+        DT,
+    );
+    f.update(
+        &Vector3::zeros(),
+        None,
+        Some(&HeadingInput::Magnetometer(Vector3::zeros())),
+        -1.0,
+    );
+    f.update(&Vector3::zeros(), None, None, f64::NAN);
+    f.update_heading(&HeadingInput::Compass(HeadingPitchRoll {
+        heading_rad: f64::NAN,
+        ..Default::default()
+    }));
+    assert_eq!(f.orientation(), q);
+    assert!(f.counters().invalid_samples >= 4);
+}
+
+#[test]
+fn thesis_filter_tracks_turns_with_compass_at_rest() {
+    let run = simulate(&turns());
+    let cf = CompassFrame::default();
+    let mut k = ThesisKalman::new(run.truth[0], 1e-2, 1e-6, 1e-4, DT);
+    let mut max = 0.0f64;
+    for i in 0..run.truth.len() {
+        k.predict(&run.gyro[i]);
+        if i % 150 == 0 {
+            let hpr = cf.to_heading_pitch_roll(&run.truth[i]);
+            k.correct(&cf.to_orientation(&hpr));
+        }
+        max = max.max(angle_between(&k.orientation(), &run.truth[i]).to_degrees());
+    }
+    // First-order integration at π rad/s: small but not zero error.
+    assert!(max < 0.5, "thesis filter max {max}°");
+}
+
+#[test]
+fn smoother_removes_drift_inside_a_gesture() {
+    // 6-axis with a biased gyro the filter has not learnt yet: rest, turns, rest.
+    let bias = Vector3::new(0.02, 0.0, -0.02);
+    let run = simulate(&turns());
+    let samples: Vec<Sample> = (0..run.truth.len())
+        .map(|k| Sample {
+            gyro_rad_s: run.gyro[k] + bias,
+            acc_m_s2: Some(run.acc[k]),
+            heading: None,
+            dt_s: DT,
+        })
+        .collect();
+    let settings = Settings {
+        rest_bias_estimation: false,
+        ..Settings::six_axis()
+    };
+    let smoothed = smooth(&settings, &samples);
+    let mut fwd = OrientationFilter::new(settings);
+    let (mut e_f, mut e_s) = (0.0f64, 0.0f64);
+    for k in 0..samples.len() {
+        fwd.update(
+            &samples[k].gyro_rad_s,
+            samples[k].acc_m_s2.as_ref(),
+            None,
+            DT,
+        );
+        // Tilt error only (6-axis: heading is unobservable).
+        let up = run.acc[k].normalize();
+        e_f = e_f.max((fwd.orientation() * up).angle(&world::up()).to_degrees());
+        e_s = e_s.max((smoothed[k] * up).angle(&world::up()).to_degrees());
+    }
+    assert!(e_s < e_f, "smoothed {e_s}° vs forward {e_f}°");
+    assert!(e_s < 0.5, "smoothed tilt error {e_s}°");
+}
