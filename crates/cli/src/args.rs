@@ -1,0 +1,279 @@
+//! The command line's grammar (clap derive): every subcommand, its options
+//! and the help text that explains it.
+
+use clap::{Args, Parser, Subcommand};
+use inkine_store::{GestureType, Hand, PlayerType};
+use std::path::PathBuf;
+
+/// inkine: joint angles, forces and torques from wearable IMU nodes.
+///
+/// A day's work: `init` a database, add the `player`, the `node`s and a
+/// `session` with the node placement, `import` the SD cards of the session,
+/// then look at what came in. `log inspect` reads a card image without
+/// touching the database.
+#[derive(Debug, Parser)]
+#[command(name = "inkine", version, propagate_version = true)]
+pub struct Cli {
+    /// The database file.
+    #[arg(long, global = true, default_value = "inkine.db")]
+    pub db: PathBuf,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Create the database (or migrate an older one to this version's schema).
+    Init,
+    /// Players: biography and anthropometrics (PLAYER_INFO, PLAYER_ANTHRO_DATA).
+    #[command(subcommand)]
+    Player(PlayerCommand),
+    /// Sessions: a player, a date and where each node sat (PLAYER_SESSIONS, SESSION_DATA).
+    #[command(subcommand)]
+    Session(SessionCommand),
+    /// Sensor nodes (NODE_DATA) and their calibration (NODE_OFFSET_DATA).
+    #[command(subcommand)]
+    Node(NodeCommand),
+    /// Read SD log images without touching the database.
+    #[command(subcommand)]
+    Log(LogCommand),
+    /// Import SD log images into a session.
+    ///
+    /// Each file is decoded, its gestures framed by the base station's
+    /// new-gesture markers, and its framed samples written in one
+    /// transaction: a file imported twice adds nothing (its SHA-256 is
+    /// recorded), and an interrupted import leaves the database as it was
+    /// before that file. Samples outside every gesture are counted, not
+    /// stored. Files are decoded in parallel; if any file cannot be read,
+    /// nothing is imported.
+    Import(ImportArgs),
+}
+
+/// `inkine player ...`
+#[derive(Debug, Subcommand)]
+pub enum PlayerCommand {
+    /// Add a player; prints the new id.
+    Add(PlayerAdd),
+    /// List players.
+    List(JsonFlag),
+    /// Show one player.
+    Show(ShowArgs),
+}
+
+/// `--json`
+#[derive(Debug, Args)]
+pub struct JsonFlag {
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `show ID [--json]`
+#[derive(Debug, Args)]
+pub struct ShowArgs {
+    /// The id.
+    pub id: i64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `inkine player add`
+#[derive(Debug, Args)]
+pub struct PlayerAdd {
+    /// First name.
+    #[arg(long)]
+    pub first: String,
+    /// Last name.
+    #[arg(long)]
+    pub last: String,
+    /// Jersey number.
+    #[arg(long)]
+    pub number: Option<u32>,
+    /// pitcher or batter.
+    #[arg(long = "type", default_value = "pitcher")]
+    pub player_type: PlayerType,
+    /// Date of birth, YYYY-MM-DD.
+    #[arg(long)]
+    pub born: Option<String>,
+    /// Age in years.
+    #[arg(long)]
+    pub age: Option<f64>,
+    /// Standing height in metres.
+    #[arg(long)]
+    pub height_m: f64,
+    /// Body mass in kilograms.
+    #[arg(long)]
+    pub mass_kg: f64,
+    /// Batting hand: left or right.
+    #[arg(long, default_value = "right")]
+    pub bats: Hand,
+    /// Throwing hand: left or right.
+    #[arg(long, default_value = "right")]
+    pub throws: Hand,
+    /// Previous shoulder pain.
+    #[arg(long)]
+    pub shoulder_pain: bool,
+    /// Previous shoulder surgery.
+    #[arg(long)]
+    pub shoulder_surgery: bool,
+    /// Forearm length (elbow to wrist), m. Give all three lengths or none.
+    #[arg(long, requires_all = ["upper_arm_m", "sternum_shoulder_m"])]
+    pub forearm_m: Option<f64>,
+    /// Upper-arm length (shoulder to elbow), m.
+    #[arg(long, requires_all = ["forearm_m", "sternum_shoulder_m"])]
+    pub upper_arm_m: Option<f64>,
+    /// Sternum to shoulder joint centre, m.
+    #[arg(long, requires_all = ["forearm_m", "upper_arm_m"])]
+    pub sternum_shoulder_m: Option<f64>,
+}
+
+/// `inkine session ...`
+#[derive(Debug, Subcommand)]
+pub enum SessionCommand {
+    /// Add a session with its node placement; prints the new id.
+    Add(SessionAdd),
+    /// List sessions.
+    List(SessionList),
+    /// Show a session: placement, imported files and gestures.
+    Show(ShowArgs),
+}
+
+/// `inkine session list`
+#[derive(Debug, Args)]
+pub struct SessionList {
+    /// Only this player's sessions.
+    #[arg(long)]
+    pub player: Option<i64>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `inkine session add`
+#[derive(Debug, Args)]
+pub struct SessionAdd {
+    /// The player's id.
+    #[arg(long)]
+    pub player: i64,
+    /// Session date, YYYY-MM-DD.
+    #[arg(long)]
+    pub date: String,
+    /// A name to find the session by.
+    #[arg(long)]
+    pub name: String,
+    /// pitcher or batter in this session.
+    #[arg(long = "type", default_value = "pitcher")]
+    pub player_type: PlayerType,
+    /// Comment.
+    #[arg(long, default_value = "")]
+    pub comment: String,
+    /// Node on the hand (node 1 of the thesis).
+    #[arg(long)]
+    pub hand_node: Option<u8>,
+    /// Node on the forearm (node 2).
+    #[arg(long)]
+    pub forearm_node: Option<u8>,
+    /// Node on the upper arm (node 3).
+    #[arg(long)]
+    pub upper_arm_node: Option<u8>,
+    /// Node on the chest (node 4).
+    #[arg(long)]
+    pub chest_node: Option<u8>,
+    /// Node on the waist (node 5).
+    #[arg(long)]
+    pub waist_node: Option<u8>,
+    /// Distance from the shoulder end of the upper arm to its node, m.
+    #[arg(long)]
+    pub dist_upper_arm_m: Option<f64>,
+    /// Distance from the elbow end of the forearm to its node, m.
+    #[arg(long)]
+    pub dist_forearm_m: Option<f64>,
+    /// Distance from the wrist to the hand node, m.
+    #[arg(long)]
+    pub dist_wrist_m: Option<f64>,
+    /// Distance from the chest node to the waist node, m.
+    #[arg(long)]
+    pub dist_chest_waist_m: Option<f64>,
+    /// Distance from the sternum to the chest node, m.
+    #[arg(long)]
+    pub dist_sternum_m: Option<f64>,
+    /// Bat length, m (batters).
+    #[arg(long)]
+    pub bat_length_m: Option<f64>,
+    /// Distance from the bat tip to the bat node, m.
+    #[arg(long)]
+    pub dist_bat_tip_m: Option<f64>,
+}
+
+/// `inkine node ...`
+#[derive(Debug, Subcommand)]
+pub enum NodeCommand {
+    /// Add a node, or update its hardware revision and notes.
+    Add(NodeAdd),
+    /// List nodes and whether they are calibrated.
+    List(JsonFlag),
+}
+
+/// `inkine node add`
+#[derive(Debug, Args)]
+pub struct NodeAdd {
+    /// The node id (as in its log blocks' headers), 0..=255.
+    pub id: u8,
+    /// Hardware revision.
+    #[arg(long, default_value_t = 1)]
+    pub hw_rev: u32,
+    /// Notes.
+    #[arg(long, default_value = "")]
+    pub notes: String,
+}
+
+/// `inkine log ...`
+#[derive(Debug, Subcommand)]
+pub enum LogCommand {
+    /// The decoder's account of an SD log image.
+    ///
+    /// Blocks and records read, every lost or damaged region with its
+    /// reason, records the node itself reported lost (by reason), and per
+    /// node: records by kind, the time span in node time and, where the
+    /// node heard beacons, in base-station time with the clock rate.
+    Inspect(InspectArgs),
+}
+
+/// `inkine log inspect`
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// The log image.
+    pub file: PathBuf,
+    /// List every issue, not just the totals per reason.
+    #[arg(long)]
+    pub issues: bool,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `inkine import`
+#[derive(Debug, Args)]
+pub struct ImportArgs {
+    /// The session the cards belong to.
+    #[arg(long)]
+    pub session: i64,
+    /// SD log images (one per node card, any order).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// What the marked gestures are.
+    #[arg(long, default_value = "pitch")]
+    pub gesture_type: GestureType,
+    /// Time kept before each new-gesture marker, s.
+    #[arg(long, default_value_t = 0.5)]
+    pub pre_roll_s: f64,
+    /// Longest gesture window after its marker, s.
+    #[arg(long, default_value_t = 3.0)]
+    pub max_len_s: f64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}

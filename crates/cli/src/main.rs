@@ -1,0 +1,56 @@
+//! `inkine`: the command line over the whole pipeline.
+//!
+//! Every subcommand takes `--db PATH` (default `inkine.db`); those whose
+//! output is data take `--json`. Errors are one line on stderr with a
+//! non-zero exit code, and never leave a half-written database: every
+//! write the store makes is a transaction.
+
+mod args;
+mod import;
+mod inspect;
+mod output;
+mod people;
+
+use args::{Cli, Command};
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            // clap's usage errors are several lines; keep the first one
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("invalid arguments");
+            let first = first.strip_prefix("error: ").unwrap_or(first);
+            eprintln!("inkine: error: {first} (see --help)");
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            // --help and --version
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // one line: the error chain joined by ": "
+            let msg = format!("{e:#}").replace('\n', " ");
+            eprintln!("inkine: error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    let db = cli.db;
+    match cli.command {
+        Command::Init => people::init(&db),
+        Command::Player(c) => people::player(&db, c),
+        Command::Session(c) => people::session(&db, c),
+        Command::Node(c) => people::node(&db, c),
+        Command::Log(args::LogCommand::Inspect(a)) => inspect::run(&a),
+        Command::Import(a) => import::run(&db, &a),
+    }
+}

@@ -1,0 +1,276 @@
+//! Helpers for the end-to-end tests: build SD log images with the protocol
+//! crate's block builder, and run the real `inkine` binary.
+
+#![allow(dead_code)]
+
+use inkine_protocol::{
+    BLOCK_LEN, BlockBuilder, CompassRecord, EventKind, ImuRecord, LossReason, Meta, MetaRecord,
+    Record,
+};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A node's recording: what the test writes and what it expects back.
+pub struct Recording {
+    /// Node id.
+    pub node: u8,
+    /// Node clock at the first record, ms.
+    pub start_ms: u64,
+    /// Length, ms.
+    pub len_ms: u64,
+    /// New-gesture markers: (node time ms, gesture number).
+    pub markers: Vec<(u64, u32)>,
+    /// Base-station clock minus node clock, ms (beacons every 100 ms).
+    pub base_offset_ms: i64,
+    /// A loss meta record at this time, if any.
+    pub loss_at_ms: Option<u64>,
+}
+
+impl Recording {
+    /// Every record in time order: 1 ms IMU slots (two high, one low), a
+    /// compass reading every 150 ms, a beacon every 100 ms, the markers.
+    pub fn records(&self) -> Vec<(u64, Record)> {
+        let mut out = Vec::new();
+        for t in self.start_ms..self.start_ms + self.len_ms {
+            let ts = t as u16;
+            for &(m, n) in &self.markers {
+                if m == t {
+                    out.push((
+                        t,
+                        Record::Meta(MetaRecord {
+                            timestamp_ms: ts,
+                            meta: Meta::Event {
+                                event: EventKind::NewGesture,
+                                value: n,
+                            },
+                        }),
+                    ));
+                }
+            }
+            if self.loss_at_ms == Some(t) {
+                out.push((
+                    t,
+                    Record::Meta(MetaRecord {
+                        timestamp_ms: ts,
+                        meta: Meta::Loss {
+                            reason: LossReason::SdStall,
+                            count: 17,
+                        },
+                    }),
+                ));
+            }
+            if t % 100 == 0 {
+                out.push((
+                    t,
+                    Record::Meta(MetaRecord {
+                        timestamp_ms: ts,
+                        meta: Meta::BeaconSync {
+                            base_time_ms: (t as i64 + self.base_offset_ms) as u32,
+                            beacon_seq: (t / 100) as u16,
+                        },
+                    }),
+                ));
+            }
+            if t % 150 == 0 {
+                out.push((
+                    t,
+                    Record::Compass(CompassRecord {
+                        heading_decideg: (t % 3600) as u16,
+                        pitch_decideg: -20,
+                        roll_decideg: 15,
+                        timestamp_ms: ts,
+                    }),
+                ));
+            }
+            let v = (t % 1024) as u16;
+            let imu = ImuRecord {
+                gyro: [v, 1023 - v, 512],
+                acc: [(t / 7 % 1024) as u16, 300, 700],
+                timestamp_ms: ts,
+            };
+            out.push((
+                t,
+                if t % 3 == 0 {
+                    Record::Low(imu)
+                } else {
+                    Record::High(imu)
+                },
+            ));
+        }
+        out
+    }
+
+    /// The SD image.
+    pub fn image(&self) -> Vec<u8> {
+        let records = self.records();
+        let mut image = Vec::new();
+        let mut sector = [0u8; BLOCK_LEN];
+        let mut i = 0;
+        let mut seq = 0;
+        while i < records.len() {
+            let anchor = records[i].0 as u32;
+            let mut b = BlockBuilder::new(&mut sector, self.node, seq, anchor);
+            while i < records.len() && b.fits(records[i].1.bit_len()) {
+                b.push(&records[i].1).expect("valid record");
+                i += 1;
+            }
+            b.finish();
+            image.extend_from_slice(&sector);
+            seq += 1;
+        }
+        // unused card space after the log
+        image.extend_from_slice(&[0xFF; 4 * BLOCK_LEN]);
+        image
+    }
+
+    /// Records of each sample kind within the default framing windows
+    /// (0.5 s before each marker, up to 3 s after, closed 0.5 s before the
+    /// next marker): (high, low, compass).
+    pub fn expected_framed(&self) -> (u64, u64, u64) {
+        let mut markers = self.markers.clone();
+        markers.sort();
+        let mut windows = Vec::new();
+        for (i, &(m, _)) in markers.iter().enumerate() {
+            let mut end = m + 3000;
+            if let Some(&(next, _)) = markers.get(i + 1) {
+                end = end.min(next.saturating_sub(500).max(m));
+            }
+            windows.push((m.saturating_sub(500), end));
+        }
+        let inside = |t: u64| windows.iter().any(|&(a, b)| a <= t && t < b);
+        let (mut h, mut l, mut c) = (0, 0, 0);
+        for (t, r) in self.records() {
+            if !inside(t) {
+                continue;
+            }
+            match r {
+                Record::High(_) => h += 1,
+                Record::Low(_) => l += 1,
+                Record::Compass(_) => c += 1,
+                Record::Meta(_) => {}
+            }
+        }
+        (h, l, c)
+    }
+}
+
+/// A recording of `gestures` pitches, one marker every 4 s from 2 s on.
+pub fn session_recording(node: u8, gestures: u32) -> Recording {
+    Recording {
+        node,
+        start_ms: 1000,
+        len_ms: 2000 + u64::from(gestures) * 4000,
+        markers: (0..gestures)
+            .map(|g| (3000 + u64::from(g) * 4000, g + 1))
+            .collect(),
+        base_offset_ms: 250_000,
+        loss_at_ms: Some(1500),
+    }
+}
+
+/// The binary under test.
+pub fn inkine() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_inkine"))
+}
+
+/// Runs `inkine --db DB ARGS...`.
+pub fn run(db: &Path, args: &[&str]) -> Output {
+    let mut c = inkine();
+    c.arg("--db").arg(db).args(args);
+    c.output().expect("runs")
+}
+
+/// Runs and asserts success; returns stdout.
+pub fn ok(db: &Path, args: &[&str]) -> String {
+    let out = run(db, args);
+    assert!(
+        out.status.success(),
+        "inkine {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("utf-8")
+}
+
+/// Runs and asserts a one-line error with a non-zero exit; returns it.
+pub fn fails(db: &Path, args: &[&str]) -> String {
+    let out = run(db, args);
+    assert!(!out.status.success(), "inkine {args:?} should fail");
+    let err = String::from_utf8(out.stderr).expect("utf-8");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.starts_with("inkine: error: "), "{err}");
+    err
+}
+
+/// `--json` output parsed.
+pub fn json(db: &Path, args: &[&str]) -> serde_json::Value {
+    serde_json::from_str(&ok(db, args)).expect("json")
+}
+
+/// A database with one player, nodes 1..=2 and one session; returns
+/// (db path, session id).
+pub fn setup(dir: &Path) -> (PathBuf, String) {
+    let db = dir.join("t.db");
+    ok(&db, &["init"]);
+    let player = ok(
+        &db,
+        &[
+            "player",
+            "add",
+            "--first",
+            "Sam",
+            "--last",
+            "Arm",
+            "--height-m",
+            "1.88",
+            "--mass-kg",
+            "90",
+            "--throws",
+            "right",
+            "--forearm-m",
+            "0.28",
+            "--upper-arm-m",
+            "0.34",
+            "--sternum-shoulder-m",
+            "0.19",
+        ],
+    );
+    ok(&db, &["node", "add", "1", "--notes", "hand"]);
+    ok(&db, &["node", "add", "2", "--notes", "forearm"]);
+    let session = ok(
+        &db,
+        &[
+            "session",
+            "add",
+            "--player",
+            player.trim(),
+            "--date",
+            "2026-12-14",
+            "--name",
+            "bullpen",
+            "--hand-node",
+            "1",
+            "--forearm-node",
+            "2",
+            "--dist-wrist-m",
+            "0.05",
+        ],
+    );
+    (db, session.trim().to_string())
+}
+
+/// Row counts per table, from `session show --json` is not enough, so ask
+/// SQLite through the store crate directly.
+pub fn counts(db: &Path) -> Vec<(String, u64)> {
+    inkine_store::Store::open(db)
+        .expect("open")
+        .table_counts()
+        .expect("counts")
+}
+
+/// The count of one table.
+pub fn count(db: &Path, table: &str) -> u64 {
+    counts(db)
+        .into_iter()
+        .find(|(n, _)| n == table)
+        .map_or(0, |(_, c)| c)
+}

@@ -1,0 +1,139 @@
+//! Import throughput: sample rows written per second by `commit_log`, on a
+//! synthetic log of one node with marked gestures (every record framed),
+//! into a fresh WAL database on disk.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use inkine_protocol::{
+    BLOCK_LEN, BlockBuilder, CompassRecord, EventKind, ImuRecord, Meta, MetaRecord, Record,
+};
+use inkine_store::{FramingParams, GestureType, NewPlayer, NewSession, Store, prepare_log_bytes};
+
+/// `gestures` marked gestures of 3 s, back to back: 1 kHz IMU records (two
+/// high-range to one low-range, as the node multiplexes), a compass reading
+/// every 150 ms and a beacon every 100 ms.
+fn synthetic_log(gestures: u32) -> Vec<u8> {
+    let mut records = Vec::new();
+    let total_ms = gestures as u64 * 3000;
+    for t in 1..=total_ms {
+        let ts = t as u16;
+        if t % 3000 == 1 {
+            records.push(Record::Meta(MetaRecord {
+                timestamp_ms: ts,
+                meta: Meta::Event {
+                    event: EventKind::NewGesture,
+                    value: (t / 3000) as u32 + 1,
+                },
+            }));
+        }
+        if t % 100 == 0 {
+            records.push(Record::Meta(MetaRecord {
+                timestamp_ms: ts,
+                meta: Meta::BeaconSync {
+                    base_time_ms: t as u32 + 5000,
+                    beacon_seq: (t / 100) as u16,
+                },
+            }));
+        }
+        if t % 150 == 0 {
+            records.push(Record::Compass(CompassRecord {
+                heading_decideg: 900,
+                pitch_decideg: 10,
+                roll_decideg: -5,
+                timestamp_ms: ts,
+            }));
+        }
+        let v = (t % 1024) as u16;
+        let imu = ImuRecord {
+            gyro: [v, 512, 511],
+            acc: [500, v, 520],
+            timestamp_ms: ts,
+        };
+        records.push(if t % 3 == 0 {
+            Record::Low(imu)
+        } else {
+            Record::High(imu)
+        });
+    }
+    let mut image = Vec::new();
+    let mut sector = [0u8; BLOCK_LEN];
+    let mut it = records.into_iter().peekable();
+    let mut seq = 0;
+    while let Some(first) = it.peek().copied() {
+        let mut b = BlockBuilder::new(&mut sector, 1, seq, u32::from(first.timestamp_ms()));
+        while let Some(r) = it.peek() {
+            if !b.fits(r.bit_len()) {
+                break;
+            }
+            b.push(r).expect("valid record");
+            it.next();
+        }
+        b.finish();
+        image.extend_from_slice(&sector);
+        seq += 1;
+    }
+    image
+}
+
+fn bench_import(c: &mut Criterion) {
+    let image = synthetic_log(40);
+    let log = prepare_log_bytes("bench.log", &image, &FramingParams::default()).expect("decodes");
+    let rows = log.rows();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut group = c.benchmark_group("import");
+    group.throughput(Throughput::Elements(rows));
+    group.sample_size(10);
+    group.bench_function("commit_log (sample rows)", |b| {
+        let mut n = 0;
+        b.iter_batched(
+            || {
+                n += 1;
+                let path = dir.path().join(format!("bench{n}.db"));
+                let mut store = Store::open(&path).expect("open");
+                let player = store
+                    .add_player(&NewPlayer {
+                        first_name: "Bench".into(),
+                        last_name: "Mark".into(),
+                        number: None,
+                        player_type: inkine_store::PlayerType::Pitcher,
+                        date_of_birth: None,
+                        age_years: None,
+                        height_m: 1.85,
+                        mass_kg: 90.0,
+                        prev_shoulder_pain: false,
+                        prev_shoulder_surgery: false,
+                        batting_hand: inkine_store::Hand::Right,
+                        pitching_hand: inkine_store::Hand::Right,
+                        anthropometrics: None,
+                    })
+                    .expect("player");
+                let session = store
+                    .add_session(&NewSession {
+                        player,
+                        date: "2026-01-01".into(),
+                        name: "bench".into(),
+                        player_type: inkine_store::PlayerType::Pitcher,
+                        placement: Default::default(),
+                    })
+                    .expect("session");
+                (store, session)
+            },
+            |(mut store, session)| {
+                store
+                    .commit_log(session, &log, GestureType::Pitch, &mut |_| {})
+                    .expect("import")
+            },
+            criterion::BatchSize::PerIteration,
+        );
+    });
+    group.finish();
+    let mut prep = c.benchmark_group("prepare");
+    prep.throughput(Throughput::Bytes(image.len() as u64));
+    prep.sample_size(10);
+    prep.bench_function("prepare_log (decode + frame, bytes)", |b| {
+        b.iter(|| prepare_log_bytes("bench.log", &image, &FramingParams::default()).expect("ok"))
+    });
+    prep.finish();
+}
+
+criterion_group!(benches, bench_import);
+criterion_main!(benches);

@@ -1,0 +1,78 @@
+//! The store's typed errors: each says what was wrong and where.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in the store.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// SQLite failed (I/O, a constraint, a locked file).
+    #[error("database: {0}")]
+    Sql(#[from] rusqlite::Error),
+    /// A log file could not be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the OS said.
+        source: std::io::Error,
+    },
+    /// The database was written by a newer inkine.
+    #[error("database schema version {found} is newer than this program's {supported}")]
+    SchemaTooNew {
+        /// Version found in the file.
+        found: u32,
+        /// Newest version this build knows.
+        supported: u32,
+    },
+    /// A row the caller named does not exist.
+    #[error("no {what} with id {id}")]
+    NotFound {
+        /// The kind of row ("player", "session", "node", "gesture").
+        what: &'static str,
+        /// The id asked for.
+        id: i64,
+    },
+    /// A value outside what a human body or the hardware can be.
+    #[error("invalid {field}: {value} ({why})")]
+    Invalid {
+        /// Which field.
+        field: &'static str,
+        /// The offending value as given.
+        value: String,
+        /// The accepted range or form.
+        why: &'static str,
+    },
+    /// A file's bytes changed while it was being imported.
+    #[error("{path}: the file changed while it was being read")]
+    FileChanged {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A log holds samples of a node for a gesture that another file already
+    /// supplied (for instance the same card read twice with different
+    /// trailing bytes).
+    #[error(
+        "{path}: node {node} already has samples for gesture {gesture_number} from {other_file}"
+    )]
+    Overlap {
+        /// The file being imported.
+        path: PathBuf,
+        /// The node.
+        node: u8,
+        /// The gesture number of the marker.
+        gesture_number: u32,
+        /// The file that supplied them first.
+        other_file: String,
+    },
+    /// A stored calibration model could not be (de)serialized.
+    #[error("calibration model of node {node}: {source}")]
+    Model {
+        /// The node.
+        node: u8,
+        /// The serde error.
+        source: serde_json::Error,
+    },
+}
+
+/// Result with [`StoreError`].
+pub type Result<T> = std::result::Result<T, StoreError>;

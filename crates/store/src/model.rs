@@ -1,0 +1,485 @@
+//! The typed rows of the query API, in SI units. Every type serializes with
+//! serde, so the command line prints them as JSON unchanged.
+
+use crate::error::{Result, StoreError};
+use serde::{Deserialize, Serialize};
+
+macro_rules! id_type {
+    ($(#[$doc:meta])* $name:ident) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+        #[serde(transparent)]
+        pub struct $name(pub i64);
+
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                self.0.fmt(f)
+            }
+        }
+    };
+}
+
+id_type!(
+    /// `PLAYER_INFO.PLAYER_SEQ_ID`.
+    PlayerId
+);
+id_type!(
+    /// `PLAYER_SESSIONS.PLAYER_SESSIONS_SEQ_ID`.
+    SessionId
+);
+id_type!(
+    /// `PLAYER_GESTURES.PLAYER_GESTURES_SEQ_ID`.
+    GestureId
+);
+id_type!(
+    /// `IMPORTED_FILE.IMPORT_ID`.
+    ImportId
+);
+
+macro_rules! text_enum {
+    ($(#[$doc:meta])* $name:ident { $($(#[$vdoc:meta])* $variant:ident = $text:literal),+ $(,)? }) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        pub enum $name {
+            $($(#[$vdoc])* $variant),+
+        }
+
+        impl $name {
+            /// The text stored in the database and accepted on the command line.
+            pub const fn as_str(self) -> &'static str {
+                match self { $(Self::$variant => $text),+ }
+            }
+
+            /// Every value.
+            pub const ALL: &'static [Self] = &[$(Self::$variant),+];
+        }
+
+        impl std::str::FromStr for $name {
+            type Err = StoreError;
+            fn from_str(s: &str) -> Result<Self> {
+                match s.to_ascii_lowercase().as_str() {
+                    $($text => Ok(Self::$variant),)+
+                    _ => Err(StoreError::Invalid {
+                        field: stringify!($name),
+                        value: s.to_string(),
+                        why: concat!("one of:", $(" ", $text),+),
+                    }),
+                }
+            }
+        }
+
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+    };
+}
+
+text_enum!(
+    /// Pitcher or batter (`PLAYER_INFO.PLAYER_TYPE`).
+    PlayerType { /** Throws. */ Pitcher = "pitcher", /** Hits. */ Batter = "batter" }
+);
+text_enum!(
+    /// A side of the body.
+    Hand { /** Left. */ Left = "left", /** Right. */ Right = "right" }
+);
+text_enum!(
+    /// What a gesture is (`PLAYER_GESTURES.GESTURE_TYPE`).
+    GestureType { /** A pitch. */ Pitch = "pitch", /** A bat swing. */ Swing = "swing", /** Anything else. */ Other = "other" }
+);
+text_enum!(
+    /// How a gesture's window was found.
+    Framing { /** By the base station's new-gesture marker. */ Marker = "marker", /** From the motion itself. */ Auto = "auto" }
+);
+text_enum!(
+    /// One of a node's four inertial sensors (`NODE_OFFSET_DATA.SENSOR`).
+    Sensor {
+        /** High-range accelerometer (±120 g). */ AccHigh = "acc_high",
+        /** Low-range accelerometer (±6 g). */ AccLow = "acc_low",
+        /** High-range gyroscope (±10000 °/s). */ GyroHigh = "gyro_high",
+        /** Low-range gyroscope (±300 °/s). */ GyroLow = "gyro_low"
+    }
+);
+text_enum!(
+    /// A body segment a node sits on (`SESSION_SEGMENT_METADATA.SEGMENT`).
+    Segment {
+        /** Hand (node 1). */ Hand = "hand",
+        /** Forearm (node 2). */ Forearm = "forearm",
+        /** Upper arm (node 3). */ UpperArm = "upper_arm",
+        /** Chest (node 4). */ Chest = "chest",
+        /** Hip / waist (node 5). */ Hip = "hip"
+    }
+);
+
+/// `PLAYER_ANTHRO_DATA`: the lengths that rebuild the player's arm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Anthropometrics {
+    /// Elbow to wrist, m.
+    pub forearm_length_m: f64,
+    /// Shoulder to elbow, m.
+    pub upper_arm_length_m: f64,
+    /// Sternum to shoulder joint centre, m.
+    pub sternum_to_shoulder_m: f64,
+}
+
+/// A player as entered (`PLAYER_INFO` plus its anthropometrics).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NewPlayer {
+    /// First name.
+    pub first_name: String,
+    /// Last name.
+    pub last_name: String,
+    /// Jersey number.
+    pub number: Option<u32>,
+    /// Pitcher or batter.
+    pub player_type: PlayerType,
+    /// ISO date `YYYY-MM-DD`.
+    pub date_of_birth: Option<String>,
+    /// Age in years when entered.
+    pub age_years: Option<f64>,
+    /// Standing height, m.
+    pub height_m: f64,
+    /// Body mass, kg.
+    pub mass_kg: f64,
+    /// Previous shoulder pain.
+    pub prev_shoulder_pain: bool,
+    /// Previous shoulder surgery.
+    pub prev_shoulder_surgery: bool,
+    /// Batting hand.
+    pub batting_hand: Hand,
+    /// Pitching (throwing) hand.
+    pub pitching_hand: Hand,
+    /// Segment lengths, if measured.
+    pub anthropometrics: Option<Anthropometrics>,
+}
+
+/// A stored player.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Player {
+    /// Its id.
+    pub id: PlayerId,
+    /// What was entered.
+    #[serde(flatten)]
+    pub info: NewPlayer,
+}
+
+fn check_range(field: &'static str, v: f64, lo: f64, hi: f64, why: &'static str) -> Result<()> {
+    if v.is_finite() && v > lo && v < hi {
+        Ok(())
+    } else {
+        Err(StoreError::Invalid {
+            field,
+            value: v.to_string(),
+            why,
+        })
+    }
+}
+
+impl NewPlayer {
+    /// Checks that the values can belong to a human body: what the database
+    /// would refuse, said before it is asked, and the proportions between
+    /// lengths that a CHECK cannot see.
+    pub fn validate(&self) -> Result<()> {
+        if self.first_name.trim().is_empty() && self.last_name.trim().is_empty() {
+            return Err(StoreError::Invalid {
+                field: "name",
+                value: String::new(),
+                why: "a player needs a first or a last name",
+            });
+        }
+        check_range("height_m", self.height_m, 0.5, 2.6, "between 0.5 and 2.6 m")?;
+        check_range(
+            "mass_kg",
+            self.mass_kg,
+            20.0,
+            250.0,
+            "between 20 and 250 kg",
+        )?;
+        if let Some(age) = self.age_years {
+            check_range("age_years", age, 0.0, 120.0, "between 0 and 120 years")?;
+        }
+        if let Some(dob) = &self.date_of_birth {
+            let ok = dob.len() == 10
+                && dob.bytes().enumerate().all(|(i, b)| match i {
+                    4 | 7 => b == b'-',
+                    _ => b.is_ascii_digit(),
+                });
+            if !ok {
+                return Err(StoreError::Invalid {
+                    field: "date_of_birth",
+                    value: dob.clone(),
+                    why: "an ISO date YYYY-MM-DD",
+                });
+            }
+        }
+        if let Some(a) = &self.anthropometrics {
+            let h = self.height_m;
+            // Winter's proportions: forearm ≈ 0.146 h, upper arm ≈ 0.186 h.
+            check_range(
+                "forearm_length_m",
+                a.forearm_length_m,
+                0.08 * h,
+                0.25 * h,
+                "between 8 % and 25 % of the height",
+            )?;
+            check_range(
+                "upper_arm_length_m",
+                a.upper_arm_length_m,
+                0.10 * h,
+                0.30 * h,
+                "between 10 % and 30 % of the height",
+            )?;
+            check_range(
+                "sternum_to_shoulder_m",
+                a.sternum_to_shoulder_m,
+                0.04 * h,
+                0.20 * h,
+                "between 4 % and 20 % of the height",
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// `SESSION_DATA`: where the nodes sat on the player in one session.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct NodePlacement {
+    /// Session comment.
+    pub comment: String,
+    /// Hand node (node 1).
+    pub hand_node: Option<u8>,
+    /// Forearm node (node 2).
+    pub forearm_node: Option<u8>,
+    /// Upper-arm node (node 3).
+    pub upper_arm_node: Option<u8>,
+    /// Chest node (node 4).
+    pub chest_node: Option<u8>,
+    /// Waist node (node 5).
+    pub waist_node: Option<u8>,
+    /// Distance from the shoulder end of the upper arm to its node, m.
+    pub dist_upper_arm_to_node_m: Option<f64>,
+    /// Distance from the elbow end of the forearm to its node, m.
+    pub dist_forearm_to_node_m: Option<f64>,
+    /// Distance from the wrist to the hand node, m.
+    pub dist_wrist_to_node_m: Option<f64>,
+    /// Distance from the chest node to the waist node, m.
+    pub dist_chest_node_to_waist_node_m: Option<f64>,
+    /// Bat length, m (batters).
+    pub bat_length_m: Option<f64>,
+    /// Distance from the sternum to the chest node, m.
+    pub dist_sternum_to_node_m: Option<f64>,
+    /// Distance from the bat tip to a bat node, m.
+    pub dist_bat_tip_to_node_m: Option<f64>,
+}
+
+impl NodePlacement {
+    /// The nodes placed, by segment.
+    pub fn nodes(&self) -> Vec<(Segment, u8)> {
+        [
+            (Segment::Hand, self.hand_node),
+            (Segment::Forearm, self.forearm_node),
+            (Segment::UpperArm, self.upper_arm_node),
+            (Segment::Chest, self.chest_node),
+            (Segment::Hip, self.waist_node),
+        ]
+        .into_iter()
+        .filter_map(|(s, n)| n.map(|n| (s, n)))
+        .collect()
+    }
+
+    /// Checks distances (finite, 0..3 m) and that no node sits on two segments.
+    pub fn validate(&self) -> Result<()> {
+        for (field, d) in [
+            ("dist_upper_arm_to_node_m", self.dist_upper_arm_to_node_m),
+            ("dist_forearm_to_node_m", self.dist_forearm_to_node_m),
+            ("dist_wrist_to_node_m", self.dist_wrist_to_node_m),
+            (
+                "dist_chest_node_to_waist_node_m",
+                self.dist_chest_node_to_waist_node_m,
+            ),
+            ("bat_length_m", self.bat_length_m),
+            ("dist_sternum_to_node_m", self.dist_sternum_to_node_m),
+            ("dist_bat_tip_to_node_m", self.dist_bat_tip_to_node_m),
+        ] {
+            if let Some(d) = d
+                && !(d.is_finite() && (0.0..3.0).contains(&d))
+            {
+                return Err(StoreError::Invalid {
+                    field,
+                    value: d.to_string(),
+                    why: "a distance between 0 and 3 m",
+                });
+            }
+        }
+        let nodes = self.nodes();
+        for (i, (_, a)) in nodes.iter().enumerate() {
+            if nodes[i + 1..].iter().any(|(_, b)| b == a) {
+                return Err(StoreError::Invalid {
+                    field: "node placement",
+                    value: a.to_string(),
+                    why: "a node can sit on one segment only",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A session as entered (`PLAYER_SESSIONS` plus `SESSION_DATA`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NewSession {
+    /// The player.
+    pub player: PlayerId,
+    /// ISO date.
+    pub date: String,
+    /// A name to find it by.
+    pub name: String,
+    /// Pitcher or batter in this session.
+    pub player_type: PlayerType,
+    /// Node placement.
+    pub placement: NodePlacement,
+}
+
+/// A stored session.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Session {
+    /// Its id.
+    pub id: SessionId,
+    /// What was entered.
+    #[serde(flatten)]
+    pub info: NewSession,
+}
+
+/// `NODE_DATA`: one sensor node.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Node {
+    /// The id in its log blocks' headers.
+    pub id: u8,
+    /// Hardware revision.
+    pub hw_rev: u32,
+    /// Notes.
+    pub notes: String,
+    /// When it was last calibrated (ISO time), if ever.
+    pub calibrated_at: Option<String>,
+}
+
+/// One row of `NODE_OFFSET_DATA`: counts = offset + slope × value_si.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ChannelCalibration {
+    /// Which sensor.
+    pub sensor: Sensor,
+    /// Axis 0, 1, 2 (x, y, z; for gyroscopes pitch, roll, yaw).
+    pub axis: u8,
+    /// ADC counts per m/s² or per rad/s (negative for a reversed axis).
+    pub slope_counts_per_si: f64,
+    /// ADC counts at zero.
+    pub offset_counts: f64,
+    /// Standard deviation of the offset between recalibrations, counts.
+    pub offset_sigma_counts: Option<f64>,
+}
+
+/// `PLAYER_GESTURES`: one framed gesture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Gesture {
+    /// Its id.
+    pub id: GestureId,
+    /// Its session.
+    pub session: SessionId,
+    /// The marker's number (the base station's gesture counter).
+    pub number: u32,
+    /// Pitch, swing, ...
+    pub gesture_type: GestureType,
+    /// Name.
+    pub name: String,
+    /// The log file that framed it first.
+    pub source_file_name: String,
+    /// How it was framed.
+    pub framing: Framing,
+    /// Window start, base-station time, s.
+    pub start_base_s: f64,
+    /// Window end, base-station time, s.
+    pub end_base_s: f64,
+    /// The nodes with samples in it.
+    pub nodes: Vec<u8>,
+}
+
+/// One raw high- or low-range sample (`RAW_GESTURE_DATA`,
+/// `RAW_LOW_GESTURE_DATA`), channels as the ADC gave them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RawImuSample {
+    /// Node time, ms, unwrapped.
+    pub node_time_ms: u64,
+    /// Gyroscope pitch, roll, yaw (node x, y, z), counts.
+    pub gyro_counts: [u16; 3],
+    /// Accelerometer x, y, z, counts.
+    pub acc_counts: [u16; 3],
+}
+
+/// One raw compass sample (`RAW_COMPASS_GESTURE_DATA`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RawCompassSample {
+    /// Node time, ms, unwrapped.
+    pub node_time_ms: u64,
+    /// Heading, 0.1°.
+    pub heading_decideg: u16,
+    /// Pitch, 0.1°.
+    pub pitch_decideg: i16,
+    /// Roll, 0.1°.
+    pub roll_decideg: i16,
+}
+
+/// One raw magnetometer sample (`RAW_MAG_GESTURE_DATA`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RawMagSample {
+    /// Node time, ms, unwrapped.
+    pub node_time_ms: u64,
+    /// Field in chip axes, counts.
+    pub mag_counts: [i16; 3],
+}
+
+/// A stored sample with its place in the gesture.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stored<T> {
+    /// Index within the gesture, per node and table, from 0.
+    pub sample_index: u32,
+    /// Base-station time, s (node time if the node heard no beacon).
+    pub base_time_s: f64,
+    /// The sample.
+    #[serde(flatten)]
+    pub sample: T,
+}
+
+/// One `IMPORTED_FILE` row: a log file and what its import did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ImportRecord {
+    /// Its id.
+    pub id: ImportId,
+    /// The session it went into.
+    pub session: SessionId,
+    /// File name as given.
+    pub file_name: String,
+    /// SHA-256 of the file's bytes, hex.
+    pub sha256: String,
+    /// File size.
+    pub bytes: u64,
+    /// When (UTC, ISO).
+    pub imported_at: String,
+    /// Valid blocks.
+    pub blocks_read: u64,
+    /// Blocks whose records were lost.
+    pub blocks_lost: u64,
+    /// Records decoded.
+    pub records_decoded: u64,
+    /// Records the node reported lost.
+    pub records_lost_on_node: u64,
+    /// Whether every node's clock was aligned on beacons.
+    pub clock_aligned: bool,
+    /// Gestures framed in it.
+    pub gestures_framed: u64,
+    /// Sample rows stored.
+    pub samples_stored: u64,
+    /// Samples outside every gesture (not stored, as in the thesis).
+    pub samples_outside_gestures: u64,
+}
