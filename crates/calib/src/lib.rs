@@ -12,6 +12,7 @@
 //! | [`upsample`] | low range 333 Hz → 1 kHz on each axis' true sample instants, linear or cubic |
 //! | [`stream`] | the output: [`NodeStream`], what fusion consumes |
 //! | [`assemble`] | records + calibration → [`NodeStream`] |
+//! | [`recording`] | one sensor channel's counts out of decoded records, for the procedures |
 //!
 //! The count convention, shared with the simulator:
 //! `counts = offset_counts + slope_counts_per_si × value_si`, rounded and
@@ -27,6 +28,7 @@ pub mod merge;
 pub mod model;
 pub mod mounting;
 pub mod procedure;
+pub mod recording;
 pub mod stream;
 pub mod upsample;
 
