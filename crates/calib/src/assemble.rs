@@ -11,12 +11,13 @@
 use crate::apply::compass_to_orientation;
 use crate::error::ModelError;
 use crate::merge::{LowReading, MergeSettings, RangeMerger, RangeSource};
-use crate::model::{NodeCalibration, at_adc_limit};
+use crate::model::{CalibrationSet, NodeCalibration, at_adc_limit};
 use crate::stream::{AxisFlags, NodeStream, SampleFlags, StreamAccount, StreamSample};
 use crate::upsample::{AxisSample, Interpolated, Resampler, UpsampleSettings, axis_instant_ms};
 use inkine_frames::CompassFrame;
-use inkine_protocol::{ImuRecord, Meta, Record, TimedRecord};
+use inkine_protocol::{ConfigKey, ImuRecord, Meta, Record, TimedRecord};
 use nalgebra::Vector3;
+use std::collections::BTreeSet;
 
 /// Settings of the whole conversion.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -37,6 +38,15 @@ pub enum StreamError {
     NoHighRange {
         /// The node.
         node: u8,
+    },
+    /// No calibration in the set for this node (at the revision it logged,
+    /// or, if it logged none, no single entry for the node).
+    #[error("node {node}: no calibration for hardware revision {revision:?}")]
+    NoCalibration {
+        /// The node.
+        node: u8,
+        /// The revision the node logged, if any.
+        revision: Option<u32>,
     },
     /// The calibration cannot be applied.
     #[error("node {node}: unusable calibration: {source}")]
@@ -190,6 +200,63 @@ pub fn assemble_node_stream(
     })
 }
 
+/// The hardware revision `node` logged (its last `HARDWARE_REVISION`
+/// config record), if any.
+pub fn logged_hardware_revision(records: &[TimedRecord], node: u8) -> Option<u32> {
+    records
+        .iter()
+        .rev()
+        .filter(|r| r.node == node)
+        .filter_map(|r| match &r.record {
+            Record::Meta(m) => match m.meta {
+                Meta::Config { key, value } if key == ConfigKey::HARDWARE_REVISION => Some(value),
+                _ => None,
+            },
+            _ => None,
+        })
+        .next()
+}
+
+/// The calibration for `node` in `set`: the entry for the revision it
+/// logged, or, when it logged none, the node's only entry.
+pub fn calibration_for<'a>(
+    records: &[TimedRecord],
+    node: u8,
+    set: &'a CalibrationSet,
+) -> Result<&'a NodeCalibration, StreamError> {
+    let revision = logged_hardware_revision(records, node);
+    let found = match revision {
+        Some(rev) => set.get(node, rev),
+        None => {
+            let mut of_node = set.nodes.iter().filter(|c| c.node == node);
+            match (of_node.next(), of_node.next()) {
+                (Some(only), None) => Some(only),
+                _ => None,
+            }
+        }
+    };
+    found.ok_or(StreamError::NoCalibration { node, revision })
+}
+
+/// One stream per node that logged anything, each with the calibration
+/// [`calibration_for`] finds; a node without one gets its error, the
+/// others their streams.
+pub fn assemble_all(
+    records: &[TimedRecord],
+    set: &CalibrationSet,
+    settings: &StreamSettings,
+) -> Vec<(u8, Result<NodeStream, StreamError>)> {
+    let nodes: BTreeSet<u8> = records.iter().map(|r| r.node).collect();
+    nodes
+        .into_iter()
+        .map(|node| {
+            let stream = calibration_for(records, node, set)
+                .and_then(|cal| assemble_node_stream(records, cal, settings));
+            (node, stream)
+        })
+        .collect()
+}
+
 /// Converts interpolated low-range counts to SI with the sensor's model.
 /// A full 3×3 model needs all three channels; per-axis lines do not.
 fn low_si(
@@ -322,6 +389,37 @@ mod tests {
         assert_eq!(mid.flags.gyro[0].source, RangeSource::High);
         assert!((mid.angular_rate_rad_s.x - 10.0).abs() < cal.high_gyro.axes[0].lsb_si());
         assert!(!mid.flags.gyro[0].saturated);
+    }
+
+    #[test]
+    fn streams_per_node_with_the_logged_revision() {
+        let cal1 = NodeCalibration::nominal(1, 3);
+        let mut log = constant_log(&cal1, Vector3::zeros(), Vector3::zeros(), 30);
+        log.push(rec(
+            1,
+            0,
+            Record::Meta(MetaRecord {
+                timestamp_ms: 0,
+                meta: Meta::Config {
+                    key: ConfigKey::HARDWARE_REVISION,
+                    value: 3,
+                },
+            }),
+        ));
+        let mut set = CalibrationSet::default();
+        set.insert(NodeCalibration::nominal(1, 2));
+        set.insert(cal1);
+        let out = assemble_all(&log, &set, &StreamSettings::default());
+        assert_eq!(out.len(), 2);
+        let s1 = out[0].1.as_ref().unwrap();
+        assert_eq!((s1.node, s1.hardware_revision), (1, 3));
+        assert!(matches!(
+            out[1].1,
+            Err(StreamError::NoCalibration {
+                node: 2,
+                revision: None
+            })
+        ));
     }
 
     #[test]

@@ -33,7 +33,10 @@ pub mod stream;
 pub mod upsample;
 
 pub use apply::{CompassRangeError, ImuSi, compass_to_orientation, imu_to_si};
-pub use assemble::{StreamError, StreamSettings, assemble_node_stream};
+pub use assemble::{
+    StreamError, StreamSettings, assemble_all, assemble_node_stream, calibration_for,
+    logged_hardware_revision,
+};
 pub use error::{FitError, ModelError, Sign};
 pub use full_model::FullModel;
 pub use merge::{MergeSettings, RangeMerger, RangeSource};

@@ -13,7 +13,9 @@
 //! the thesis said would be better. Measured on the simulator's true
 //! signal (`tests/sim_upsample.rs`), the cubic is the default. Neither
 //! interpolates across a gap longer than [`UpsampleSettings::max_gap_ms`];
-//! the cubic falls back to linear where its outer neighbours are missing.
+//! the cubic falls back to linear where its outer neighbours are missing
+//! or clipped (a clipped sample is not the signal, and a curve through it
+//! would bend the values beside it).
 
 use serde::{Deserialize, Serialize};
 
@@ -62,7 +64,7 @@ pub struct AxisSample {
 pub struct Interpolated {
     /// The value.
     pub value: f64,
-    /// Whether any sample it was computed from was clipped.
+    /// Whether a neighbouring sample it was computed from was clipped.
     pub clipped: bool,
 }
 
@@ -142,11 +144,13 @@ impl<'a> Resampler<'a> {
             && j + 2 < n
             && a.time_ms - s[j - 1].time_ms <= max_gap
             && s[j + 2].time_ms - b.time_ms <= max_gap
+            && !s[j - 1].clipped
+            && !s[j + 2].clipped
         {
             let p = &s[j - 1..j + 3];
             return Some(Interpolated {
                 value: lagrange4(p, t_ms),
-                clipped: p.iter().any(|q| q.clipped),
+                clipped: a.clipped || b.clipped,
             });
         }
         Some(Interpolated {
@@ -242,11 +246,18 @@ mod tests {
     }
 
     #[test]
-    fn clipping_propagates() {
-        let mut s = series(|_| 5.0, 0, 10);
+    fn clipping_propagates_and_stays_out_of_the_cubic() {
+        let mut s = series(|t| t, 0, 10);
         s[4].clipped = true;
+        s[4].value = 0.0;
         let t = s[4].time_ms + 1.0;
         let v = resample(&s, &[t], cubic())[0].unwrap();
         assert!(v.clipped);
+        // Next interval: the clipped sample is an outer neighbour only, so
+        // the value falls back to the clean linear one.
+        let t = s[5].time_ms + 1.0;
+        let v = resample(&s, &[t], cubic())[0].unwrap();
+        assert!(!v.clipped);
+        assert!((v.value - t).abs() < 1e-12);
     }
 }
