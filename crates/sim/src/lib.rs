@@ -3,5 +3,9 @@
 pub mod body;
 pub mod chain;
 pub mod dynamics;
+pub mod filter;
+pub mod gesture;
 pub mod math;
 pub mod profile;
+pub mod skeleton;
+pub mod truth;
