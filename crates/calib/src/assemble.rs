@@ -60,7 +60,11 @@ pub enum StreamError {
 
 /// Sorts by time and drops repeated instants, counting them.
 fn sorted_unique(mut v: Vec<(u64, ImuRecord)>, dropped: &mut u64) -> Vec<(u64, ImuRecord)> {
-    v.sort_by_key(|(t, _)| *t);
+    // Decoded logs are in order already; sorting is for merged or
+    // reordered inputs.
+    if !v.is_sorted_by_key(|(t, _)| *t) {
+        v.sort_by_key(|(t, _)| *t);
+    }
     let before = v.len();
     v.dedup_by_key(|(t, _)| *t);
     *dropped += (before - v.len()) as u64;
