@@ -1,0 +1,173 @@
+// Runs the inkine RP2040 firmware in rp2040js: loads the flash image, starts
+// at the vector table (no boot ROM), feeds the ADC and models an HMC6343 on
+// I2C0, and records what the firmware streams.
+//
+// usage: node run.mjs <firmware.bin> <out-dir> [simulated-ms]
+//
+// Writes to <out-dir>:
+//   stream.bin   every byte of UART0 (the protocol block stream)
+//   trace.txt    one line per sensor answer the firmware got:
+//                "adc <ms> <channel 0..11> <10-bit value>" for each conversion,
+//                "req <ms> <command>" for each compass request,
+//                "ans <ms-of-request> <b0> .. <b5>" for each 6-byte answer
+//   diag.txt     UART1 text (figures)
+// Node time: the firmware aligns its 1 ms counter with the 1 MHz timer, so
+// the emulator's microsecond clock / 1000 is the node's millisecond.
+
+import { readFileSync, writeFileSync, mkdirSync } from 'node:fs';
+import { join } from 'node:path';
+import { RP2040, I2CMode } from 'rp2040js';
+
+const [binPath, outDir, msArg] = process.argv.slice(2);
+if (!binPath || !outDir) {
+  console.error('usage: node run.mjs <firmware.bin> <out-dir> [simulated-ms]');
+  process.exit(2);
+}
+const simulatedMs = Number(msArg ?? 2500);
+mkdirSync(outDir, { recursive: true });
+
+const mcu = new RP2040();
+const image = readFileSync(binPath);
+mcu.flash.set(image, 0);
+// No boot ROM: start at the application's vector table after boot2.
+const vtor = 0x10000100;
+const word = (addr) => mcu.flashView.getUint32(addr - 0x10000000, true);
+mcu.core.VTOR = vtor;
+mcu.core.SP = word(vtor);
+mcu.core.PC = word(vtor + 4) & ~1;
+
+const nowMs = () => Math.floor(mcu.clock.micros / 1000);
+const trace = [];
+
+// ---- ADC: ADC0 behind the 8:1 input mux (GPIO 10..12), low-range inputs
+// behind the node's axis mux (GPIO 13, 14).
+const bit = (g) => (mcu.gpio[g].outputValue ? 1 : 0);
+let state = 0x2545f491;
+function nextRandom() {
+  // xorshift32: a value sequence the firmware cannot guess.
+  state ^= state << 13;
+  state >>>= 0;
+  state ^= state >>> 17;
+  state ^= state << 5;
+  state >>>= 0;
+  return state;
+}
+const defaultAdcRead = mcu.adc.onADCRead;
+mcu.adc.onADCRead = (channel) => {
+  if (channel === 0) {
+    const input = bit(10) | (bit(11) << 1) | (bit(12) << 2);
+    const axisCode = bit(13) | (bit(14) << 1);
+    let logical;
+    if (input < 6) logical = input;
+    else if (axisCode > 2) logical = -1;
+    else logical = (input === 6 ? 6 : 9) + axisCode;
+    const r = nextRandom();
+    const v10 = logical < 0 ? 0 : r % 1024;
+    // 12-bit converter: the firmware must drop the two low bits.
+    mcu.adc.channelValues[0] = (v10 << 2) | ((r >>> 10) & 3);
+    trace.push(`adc ${nowMs()} ${logical} ${v10}`);
+  }
+  defaultAdcRead(channel);
+};
+
+// ---- HMC6343 on I2C0 at 0x19: 0x50 post heading, 0x45 post magnetometer,
+// answers 6 bytes MSB first, only after at least 1 ms.
+const i2c = mcu.i2c[0];
+let pending = null; // { cmd, us, ms }
+let answer = null;
+let readIndex = 0;
+let connectedRead = false;
+const be16 = (v) => [(v >> 8) & 0xff, v & 0xff];
+function headingAnswer(ms) {
+  const heading = ms % 3601;
+  const pitch = (ms % 1801) - 900;
+  const roll = 900 - ((ms * 3) % 1801);
+  return [...be16(heading), ...be16(pitch & 0xffff), ...be16(roll & 0xffff)];
+}
+function magAnswer(ms) {
+  return [...be16(ms & 0xffff), ...be16(-ms & 0xffff), ...be16(((ms % 2048) - 1024) & 0xffff)];
+}
+i2c.onStart = () => i2c.completeStart();
+i2c.onConnect = (address, mode) => {
+  if (address !== 0x19) {
+    i2c.completeConnect(false);
+    return;
+  }
+  connectedRead = mode === I2CMode.Read;
+  if (connectedRead) {
+    if (!pending || mcu.clock.micros - pending.us < 1000) {
+      i2c.completeConnect(false);
+      return;
+    }
+    answer = pending.cmd === 0x50 ? headingAnswer(pending.ms) : magAnswer(pending.ms);
+    trace.push(`ans ${pending.ms} ${answer.join(' ')}`);
+    readIndex = 0;
+    pending = null;
+  }
+  i2c.completeConnect(true);
+};
+i2c.onWriteByte = (value) => {
+  if (value === 0x50 || value === 0x45) {
+    pending = { cmd: value, us: mcu.clock.micros, ms: nowMs() };
+    trace.push(`req ${nowMs()} ${value}`);
+  }
+  i2c.completeWrite(true);
+};
+i2c.onReadByte = () => {
+  i2c.completeRead(answer && readIndex < answer.length ? answer[readIndex++] : 0xff);
+};
+i2c.onStop = () => i2c.completeStop();
+
+// ---- UARTs.
+const stream = [];
+mcu.uart[0].onByte = (b) => stream.push(b);
+let diag = '';
+mcu.uart[1].onByte = (b) => {
+  diag += String.fromCharCode(b);
+};
+let logBaud = 0;
+mcu.uart[0].onBaudRateChange = (baud) => {
+  logBaud = baud;
+};
+
+// ---- Run.
+const endUs = simulatedMs * 1000;
+const wallStart = Date.now();
+while (mcu.clock.micros < endUs) {
+  if (mcu.core.waiting) {
+    mcu.clock.tick(mcu.clock.nanosToNextAlarm);
+  } else {
+    const cycles = mcu.core.executeInstruction();
+    mcu.clock.tick((cycles * 1e9) / mcu.clkSys);
+  }
+}
+const wallS = (Date.now() - wallStart) / 1000;
+
+// Stack high-water: SRAM starts zeroed and the stack grows down from the
+// top of RAM (0x20040000), so the lowest non-zero byte above the end of the
+// static data marks the deepest the stack went.
+const floor = Number(process.env.STACK_FLOOR ?? 0x20000000) - 0x20000000;
+const top = 0x40000;
+let lowest = top;
+for (let i = floor; i < top; i++) {
+  if (mcu.sram[i] !== 0) {
+    lowest = i;
+    break;
+  }
+}
+const stackBytes = top - lowest;
+writeFileSync(join(outDir, 'figures.txt'), `stack high-water: ${stackBytes} bytes\n`);
+console.log(`stack high-water: ${stackBytes} bytes (emulator estimate)`);
+
+writeFileSync(join(outDir, 'stream.bin'), Buffer.from(stream));
+writeFileSync(join(outDir, 'trace.txt'), trace.join('\n') + '\n');
+writeFileSync(join(outDir, 'diag.txt'), diag);
+process.stdout.write(diag);
+console.log(
+  `emulated ${simulatedMs} ms in ${wallS.toFixed(1)} s wall; UART0 ${logBaud} baud, ` +
+    `${stream.length} bytes (${Math.floor(stream.length / 512)} blocks); ${trace.length} trace lines`,
+);
+if (stream.length < 512) {
+  console.error('no log block came out of UART0');
+  process.exit(1);
+}
