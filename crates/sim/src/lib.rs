@@ -2,10 +2,14 @@
 
 pub mod body;
 pub mod chain;
+pub mod compass;
 pub mod dynamics;
 pub mod filter;
 pub mod gesture;
+pub mod log;
 pub mod math;
 pub mod profile;
+pub mod scenario;
+pub mod sensor;
 pub mod skeleton;
 pub mod truth;

@@ -1,0 +1,277 @@
+//! The `Scenario` API: athlete, gestures, node placement, sensor errors and
+//! seed in; ground truth, per-node sensor models and SD log images out.
+//! The default is a 90 kg right-handed pitcher throwing ten fastballs.
+
+use crate::body::{Anthropometrics, BspTable, Segment};
+use crate::chain::LinkKin;
+use crate::compass::Hmc6343;
+use crate::gesture::{Gesture, GestureKind, GestureParams};
+use crate::log::{BaseEvent, LogConfig, NodeLog, write_node_log};
+use crate::sensor::{
+    MotionSource, NodeClock, NodeId, NodeKinematics, NodeSensor, Placement, SensorErrors, Thermal,
+    default_noise_si, draw_bias, draw_calibration, draw_led_spikes, misplace, nominal_placement,
+};
+use crate::skeleton::{Handedness, Held, mirror_z};
+use crate::truth::{AthleteModel, GestureTruth};
+use inkine_protocol::EventKind;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// What a session consists of.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    /// The athlete.
+    pub athlete: Anthropometrics,
+    /// Body-segment table.
+    pub table: BspTable,
+    /// Handedness.
+    pub hand: Handedness,
+    /// Gestures in order.
+    pub gestures: Vec<GestureKind>,
+    /// Shape of every gesture.
+    pub params: GestureParams,
+    /// Rest before the first gesture, s.
+    pub lead_in_s: f64,
+    /// Rest between one gesture's end and the next one's start, s.
+    pub rest_s: f64,
+    /// Active sensor errors.
+    pub errors: SensorErrors,
+    /// Logging (compass period, beacons, SD behaviour).
+    pub log: LogConfig,
+    /// Magnetic north's rotation from world +z about +y, rad.
+    pub heading_offset_rad: f64,
+    /// Master seed: everything random derives from it.
+    pub seed: u64,
+}
+
+impl Default for Scenario {
+    /// Ten fastballs by a 90 kg, 1.85 m right-handed pitcher, every error on.
+    fn default() -> Self {
+        Self {
+            athlete: Anthropometrics::default(),
+            table: BspTable::DeLeva,
+            hand: Handedness::Right,
+            gestures: vec![GestureKind::Pitch; 10],
+            params: GestureParams::default(),
+            lead_in_s: 2.0,
+            rest_s: 2.0,
+            errors: SensorErrors::all(),
+            log: LogConfig::default(),
+            heading_offset_rad: 0.0,
+            seed: 1,
+        }
+    }
+}
+
+/// The motion of a whole session: gestures back to back with rest.
+#[derive(Debug, Clone)]
+pub struct SessionMotion {
+    /// The athlete.
+    pub model: Arc<AthleteModel>,
+    /// Gestures in time order.
+    pub gestures: Vec<Gesture>,
+}
+
+impl SessionMotion {
+    /// The gesture governing `t_s`: the last one started, else the first.
+    pub fn gesture_at(&self, t_s: f64) -> Option<&Gesture> {
+        self.gestures
+            .iter()
+            .rev()
+            .find(|g| g.instants.start_s <= t_s)
+            .or(self.gestures.first())
+    }
+
+    /// Link kinematics at `t_s`.
+    pub fn kinematics(&self, t_s: f64) -> Vec<LinkKin> {
+        match self.gesture_at(t_s) {
+            Some(g) => self.model.kinematics(g, t_s),
+            None => self.model.chain.kinematics(&Default::default()),
+        }
+    }
+}
+
+impl MotionSource for SessionMotion {
+    fn node_kinematics(&self, placement: &Placement, t_s: f64) -> NodeKinematics {
+        let kin = self.kinematics(t_s);
+        NodeKinematics::from_link(
+            &kin[placement.segment.index()],
+            placement,
+            &self.model.gravity_m_s2,
+        )
+    }
+}
+
+/// A generated session.
+#[derive(Debug, Clone)]
+pub struct Session {
+    /// The scenario it came from.
+    pub scenario: Scenario,
+    /// The motion.
+    pub motion: Arc<SessionMotion>,
+    /// Ground truth per gesture.
+    pub truth: Vec<GestureTruth>,
+    /// The five nodes' true sensor models.
+    pub nodes: Vec<NodeSensor>,
+    /// Base-station events (a NewGesture at each gesture start).
+    pub events: Vec<BaseEvent>,
+    /// Session length, s.
+    pub duration_s: f64,
+}
+
+impl Scenario {
+    /// Builds the motion, truth and node models (no logs yet: see
+    /// [`Session::logs`]).
+    pub fn build(&self) -> Session {
+        let model = Arc::new(AthleteModel::new(self.athlete, self.table, self.hand));
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let mut gestures = Vec::new();
+        let mut t = self.lead_in_s;
+        for kind in &self.gestures {
+            let gseed = rng.random::<u64>();
+            // Build once at 0 to learn the lead from start to the anchor.
+            let at = |anchor: f64| match kind {
+                GestureKind::Pitch => Gesture::pitch(anchor, &self.params, gseed),
+                GestureKind::Swing => Gesture::swing(anchor, &self.params, gseed),
+                GestureKind::ArmRoll => Gesture::arm_roll(anchor, &self.params, gseed),
+            };
+            let probe = at(0.0);
+            let g = at(t - probe.instants.start_s);
+            t = g.instants.end_s + self.rest_s;
+            gestures.push(g);
+        }
+        let duration_s = t;
+        let truth = gestures
+            .iter()
+            .enumerate()
+            .map(|(i, g)| GestureTruth {
+                model: model.clone(),
+                gesture: g.clone(),
+                index: i as u32,
+                held: match (g.kind, g.instants.release_s) {
+                    (GestureKind::Pitch, Some(r)) => Held::Ball { release_s: r },
+                    (GestureKind::Swing, _) => Held::Bat,
+                    _ => Held::Nothing,
+                },
+                margin_s: 0.5_f64.min(self.rest_s / 2.0),
+            })
+            .collect();
+        let events = gestures
+            .iter()
+            .enumerate()
+            .map(|(i, g)| BaseEvent {
+                t_s: g.instants.start_s,
+                event: EventKind::NewGesture,
+                value: i as u32,
+            })
+            .collect();
+        let motion = Arc::new(SessionMotion {
+            model: model.clone(),
+            gestures,
+        });
+        let nodes = NodeId::ALL
+            .iter()
+            .map(|&n| self.node(n, &model, motion.clone(), rng.random::<u64>()))
+            .collect();
+        Session {
+            scenario: self.clone(),
+            motion,
+            truth,
+            nodes,
+            events,
+            duration_s,
+        }
+    }
+
+    fn node(
+        &self,
+        node: NodeId,
+        model: &AthleteModel,
+        motion: Arc<dyn MotionSource>,
+        seed: u64,
+    ) -> NodeSensor {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let e = self.errors;
+        let seg = model.body.segment(node.segment());
+        let mut p = nominal_placement(node, seg.length_m);
+        if node == NodeId::Sternum || node == NodeId::Waist {
+            p.position_m.y = p.position_m.y.min(seg.length_m);
+        }
+        if e.misplacement {
+            p = misplace(p, node, &mut rng);
+        }
+        if self.hand == Handedness::Left {
+            let s = crate::math::Mat3::from_diagonal(&crate::math::Vec3::new(1.0, 1.0, -1.0));
+            p.position_m = mirror_z(&p.position_m);
+            p.node_to_segment =
+                crate::math::Rot3::from_matrix_unchecked(s * p.node_to_segment.matrix() * s);
+        }
+        let calibration = draw_calibration(e.spread, &mut rng);
+        let bias_si = draw_bias(&e, &mut rng);
+        let led_spike_counts = draw_led_spikes(&mut rng);
+        let clock = if e.clock_drift {
+            NodeClock {
+                power_on_s: -(5.0 + 55.0 * rng.random::<f64>()),
+                drift: (rng.random::<f64>() * 2.0 - 1.0) * 40e-6,
+            }
+        } else {
+            NodeClock {
+                power_on_s: 0.0,
+                drift: 0.0,
+            }
+        };
+        let compass = Hmc6343 {
+            heading_offset_rad: self.heading_offset_rad,
+            update_phase_us: (rng.random::<f64>() * 100_000.0) as u64,
+            heading_noise_rad: if e.compass_noise {
+                0.5f64.to_radians()
+            } else {
+                0.0
+            },
+            ..Hmc6343::default()
+        };
+        NodeSensor {
+            node,
+            placement: p,
+            calibration,
+            bias_si,
+            noise_si: default_noise_si(),
+            led_spike_counts,
+            led_phase_s: rng.random::<f64>() / 33.0,
+            clock,
+            thermal: Thermal::default(),
+            errors: e,
+            compass,
+            gravity_m_s2: model.gravity_m_s2,
+            seed,
+            motion,
+        }
+    }
+}
+
+impl Session {
+    /// The sensor model of a node.
+    pub fn node(&self, id: NodeId) -> Option<&NodeSensor> {
+        self.nodes.iter().find(|n| n.node == id)
+    }
+
+    /// SD log images of every node over the whole session.
+    pub fn logs(&self) -> Vec<NodeLog> {
+        self.nodes
+            .iter()
+            .map(|n| self.log(n, 0.0, self.duration_s))
+            .collect()
+    }
+
+    /// The log of one node over a session-time window.
+    pub fn log(&self, node: &NodeSensor, start_s: f64, end_s: f64) -> NodeLog {
+        write_node_log(node, start_s, end_s, &self.events, &self.scenario.log)
+    }
+
+    /// The segment a node is on.
+    pub fn segment_of(&self, id: NodeId) -> Segment {
+        id.segment()
+    }
+}
