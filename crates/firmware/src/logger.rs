@@ -577,4 +577,86 @@ mod tests {
         assert_eq!(q.push(bad, 0, 0), Logged::Invalid);
         assert!(!q.is_open());
     }
+
+    mod prop {
+        use super::*;
+        use inkine_protocol::{CompassRecord, EventKind};
+        use proptest::prelude::*;
+
+        fn record(kind: u8, t: u16) -> Record {
+            match kind % 4 {
+                0 => high(t),
+                1 => Record::Low(ImuRecord {
+                    gyro: [t % 1024, 7, 8],
+                    acc: [9, 10, 11],
+                    timestamp_ms: t,
+                }),
+                2 => Record::Compass(CompassRecord {
+                    heading_decideg: t % 3600,
+                    pitch_decideg: -5,
+                    roll_decideg: 5,
+                    timestamp_ms: t,
+                }),
+                _ => Record::Meta(MetaRecord {
+                    timestamp_ms: t,
+                    meta: Meta::Event {
+                        event: EventKind::NewGesture,
+                        value: u32::from(t),
+                    },
+                }),
+            }
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(64))]
+
+            /// Whatever the mix of records and card stalls: every record is
+            /// on the card, in order, or counted in a loss record; blocks
+            /// are numbered without gaps.
+            #[test]
+            fn every_record_is_logged_in_order_or_counted(
+                steps in proptest::collection::vec((0u8..4, any::<bool>()), 1..1500),
+            ) {
+                let mut q = LogQueue::<2>::new(0);
+                let mut w = Writer::new(Card { sectors: vec![[0; 512]; 200], refuse: false }, 0);
+                let mut kept = Vec::new();
+                let mut lost = 0u32;
+                for (t, (kind, stall)) in steps.iter().enumerate() {
+                    let r = record(*kind, t as u16);
+                    match q.push(r, 9, t as u32) {
+                        Logged::Ok => kept.push(r),
+                        Logged::Lost => lost += 1,
+                        Logged::Invalid => prop_assert!(false, "valid record refused"),
+                    }
+                    w.store_mut().refuse = *stall;
+                    w.step(|out| q.take(out));
+                }
+                w.store_mut().refuse = false;
+                while w.step(|out| q.take(out)) != WriteStep::Idle {}
+                if lost > 0 {
+                    // The pending loss is logged when the next block opens.
+                    q.push(record(0, 0), 9, 0);
+                    kept.push(record(0, 0));
+                }
+                q.flush();
+                while w.step(|out| q.take(out)) != WriteStep::Idle {}
+                prop_assert_eq!(q.lost_total(), lost);
+                let (recs, acc) = decode_all(&image(w.store())[..]).unwrap();
+                prop_assert!(acc.issues.is_empty());
+                let mut logged_loss = 0u32;
+                let mut got = Vec::new();
+                for r in recs {
+                    match r.record {
+                        Record::Meta(MetaRecord { meta: Meta::Loss { reason: LossReason::SdStall, count }, .. }) => logged_loss += count,
+                        other => got.push(other),
+                    }
+                }
+                prop_assert_eq!(logged_loss, lost);
+                prop_assert_eq!(got, kept);
+                if let Some(n) = acc.nodes.get(&9) {
+                    prop_assert_eq!(n.missing_sequences, 0);
+                }
+            }
+        }
+    }
 }
