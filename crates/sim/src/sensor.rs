@@ -108,12 +108,13 @@ impl Sensor {
     }
 
     /// Nominal slope, counts per SI unit. The low-range accelerometer has
-    /// the thesis' 64 counts/g (Table 2.2); the others span the ADC with
-    /// their range.
+    /// the thesis' 64 counts/g (Table 2.2); the others put their full range
+    /// at ±460 counts, leaving headroom for the slope and offset spread
+    /// before the ADC rails.
     pub fn nominal_slope(self) -> f64 {
         match self {
             Sensor::LowAcc => 64.0 / G0,
-            s => 511.0 / s.range_si(),
+            s => 460.0 / s.range_si(),
         }
     }
 

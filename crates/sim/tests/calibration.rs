@@ -1,0 +1,121 @@
+//! Calibration recordings carry their true parameters: static poses,
+//! turntable and drill runs, decoded from their SD logs.
+
+use inkine_sim::calibration::{StepReference, drill, static_poses, turntable};
+use inkine_sim::gesture::GestureKind;
+use inkine_sim::scenario::Scenario;
+use inkine_sim::sensor::{NodeId, Sensor, SensorErrors};
+
+fn node(errors: SensorErrors) -> inkine_sim::sensor::NodeSensor {
+    let s = Scenario {
+        gestures: vec![GestureKind::Pitch],
+        errors,
+        ..Scenario::default()
+    }
+    .build();
+    s.node(NodeId::Forearm).expect("node").clone()
+}
+
+fn mean_low_acc(rec: &inkine_sim::calibration::CalibrationRecording, i: usize, axis: usize) -> f64 {
+    let (a, b) = rec.step_window_ms(&rec.steps[i]);
+    let v: Vec<f64> = rec
+        .low
+        .iter()
+        .filter(|(t, _)| *t > a + 10 && *t < b)
+        .map(|(_, r)| f64::from(r.acc[axis]))
+        .collect();
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+#[test]
+fn static_poses_recover_the_true_low_range_accelerometer_line() {
+    // With spread (true slopes and offsets drawn per axis) and noise on,
+    // but no turn-on bias or thermal drift, the ±1 g / 0 g means give the
+    // true line to a fraction of a count.
+    let errors = SensorErrors {
+        bias: false,
+        thermal: false,
+        ..SensorErrors::all()
+    };
+    let n = node(errors);
+    let rec = static_poses(&n, 1.0, 1);
+    assert_eq!(rec.steps.len(), 9);
+    for axis in 0..3 {
+        let (p, z, m) = (
+            mean_low_acc(&rec, 3 * axis, axis),
+            mean_low_acc(&rec, 3 * axis + 1, axis),
+            mean_low_acc(&rec, 3 * axis + 2, axis),
+        );
+        let cal = n.calibration.channel(Sensor::LowAcc, axis);
+        let slope_per_g = (p - m) / 2.0;
+        assert!(
+            (slope_per_g - cal.slope_counts_per_si * 9.806_65).abs() < 0.5,
+            "axis {axis}: {slope_per_g} vs {}",
+            cal.slope_counts_per_si * 9.806_65
+        );
+        assert!(
+            (z - cal.offset_counts).abs() < 0.5,
+            "axis {axis}: {z} vs {}",
+            cal.offset_counts
+        );
+        for (i, g) in [(0, 1.0), (1, 0.0), (2, -1.0)] {
+            assert!(
+                matches!(rec.steps[3 * axis + i].reference, StepReference::Pose { g_along_axis, .. } if g_along_axis == g)
+            );
+        }
+    }
+}
+
+#[test]
+fn turntable_and_drill_references_match_the_motion() {
+    let n = node(SensorErrors::none());
+    let tt = turntable(&n, 0.5, 4);
+    for (i, step) in tt.steps.iter().enumerate() {
+        let StepReference::Turntable {
+            axis,
+            tachometer_rpm,
+            stripes,
+        } = step.reference
+        else {
+            panic!("turntable step")
+        };
+        let rate = tachometer_rpm / f64::from(stripes) * std::f64::consts::TAU / 60.0;
+        let (a, b) = tt.step_window_ms(step);
+        let v: Vec<f64> = tt
+            .low
+            .iter()
+            .filter(|(t, _)| *t > a + 10 && *t < b)
+            .map(|(_, r)| f64::from(r.gyro[axis]))
+            .collect();
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let cal = n.calibration.channel(Sensor::LowGyro, axis);
+        let expect = cal.offset_counts + cal.slope_counts_per_si * rate;
+        assert!((mean - expect).abs() < 0.6, "step {i}: {mean} vs {expect}");
+    }
+    let dr = drill(&n, 0.3, 0.032);
+    let top = dr.steps.iter().find(|s| matches!(s.reference, StepReference::Drill { axis: 0, tachometer_rpm, .. } if tachometer_rpm > 1600.0)).expect("10000 deg/s step");
+    let StepReference::Drill {
+        radial_axis,
+        tachometer_rpm,
+        radius_m,
+        ..
+    } = top.reference
+    else {
+        panic!("drill step")
+    };
+    let w = tachometer_rpm * std::f64::consts::TAU / 60.0;
+    let (a, b) = dr.step_window_ms(top);
+    let v: Vec<f64> = dr
+        .high
+        .iter()
+        .filter(|(t, _)| *t > a + 5 && *t < b)
+        .map(|(_, r)| f64::from(r.acc[radial_axis]))
+        .collect();
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let cal = n.calibration.channel(Sensor::HighAcc, radial_axis);
+    // Centripetal: the radial-out axis reads −ω² r of specific force... the
+    // node accelerates toward the axis, so specific force along +radial is −ω²r.
+    let expect = cal.offset_counts + cal.slope_counts_per_si * (-w * w * radius_m);
+    assert!(w * w * radius_m > 90.0 * 9.81, "about 100 g");
+    assert!((mean - expect).abs() < 2.0, "{mean} vs {expect}");
+}
