@@ -113,24 +113,40 @@ pub fn assemble_node_stream(
     account.high_records = high.len() as u64;
     account.low_records = low.len() as u64;
 
-    // Six low-range count series, gyro and acc axis i sharing instants.
-    let series = |pick: &dyn Fn(&ImuRecord, usize) -> u16, axis: usize| -> Vec<AxisSample> {
+    // Six low-range count series, gyro and acc axis i sharing instants. A
+    // sample is clipped at the ADC rails, or beyond the merge limit: a low
+    // range sensor saturates on its own (near its range, before the ADC
+    // does), and such a sample must not bend the interpolation beside it.
+    let merger = RangeMerger::new(calibration, &settings.merge);
+    let series = |cal: &crate::model::SensorCal,
+                  limit: [f64; 3],
+                  pick: &dyn Fn(&ImuRecord) -> [u16; 3],
+                  axis: usize|
+     -> Vec<AxisSample> {
         low.iter()
             .map(|(t, r)| {
-                let c = pick(r, axis);
+                let c = pick(r)[axis];
+                let beyond = cal.axes[axis].to_si(f64::from(c)).abs() >= limit[axis];
                 AxisSample {
                     time_ms: axis_instant_ms(*t, axis),
                     value: f64::from(c),
-                    clipped: at_adc_limit(c),
+                    clipped: at_adc_limit(c) || beyond,
                 }
             })
             .collect()
     };
-    let gyro_series: [Vec<AxisSample>; 3] = [0, 1, 2].map(|a| series(&|r, i| r.gyro[i], a));
-    let acc_series: [Vec<AxisSample>; 3] = [0, 1, 2].map(|a| series(&|r, i| r.acc[i], a));
+    let gyro_series: [Vec<AxisSample>; 3] = [0, 1, 2].map(|a| {
+        series(
+            &calibration.low_gyro,
+            merger.gyro_limit_rad_s(),
+            &|r| r.gyro,
+            a,
+        )
+    });
+    let acc_series: [Vec<AxisSample>; 3] =
+        [0, 1, 2].map(|a| series(&calibration.low_acc, merger.acc_limit_m_s2(), &|r| r.acc, a));
     let mut gyro_rs = [0, 1, 2].map(|a| Resampler::new(&gyro_series[a], settings.upsample));
     let mut acc_rs = [0, 1, 2].map(|a| Resampler::new(&acc_series[a], settings.upsample));
-    let merger = RangeMerger::new(calibration, &settings.merge);
 
     let mut samples = Vec::with_capacity(high.len());
     for (t, rec) in &high {

@@ -9,7 +9,7 @@
 //! pointing away reads −ω²r.
 
 use super::line_fit::{Averaged, LineCriteria, LineFit, fit_line};
-use super::samples::{SteadyLimits, check_finite, check_steady};
+use super::samples::{RunAverage, SteadyLimits, check_finite, check_steady};
 use crate::error::{FitError, Sign};
 use crate::model::STANDARD_GRAVITY_M_S2;
 use std::f64::consts::PI;
@@ -55,19 +55,25 @@ pub struct SpinFitSettings {
     pub max_residual_m_s2: f64,
     /// The slope sign this axis must show.
     pub expected_sign: Option<Sign>,
+    /// Leave out runs with samples at the ADC limits (listed in
+    /// [`LineFit::excluded`]) instead of refusing the fit.
+    pub skip_saturated_runs: bool,
 }
 
 impl Default for SpinFitSettings {
     fn default() -> Self {
         Self {
+            // Drill wobble modulates ω², so the spread is signal: plain mean.
             run: SteadyLimits {
                 min_samples: 200,
-                max_sigma_counts: 6.0,
-                max_drift_counts: 1.5,
+                max_sigma_counts: 12.0,
+                max_drift_counts: 2.0,
+                average: RunAverage::Mean,
             },
             min_runs: 4,
             max_residual_m_s2: 0.01 * 120.0 * STANDARD_GRAVITY_M_S2,
             expected_sign: None,
+            skip_saturated_runs: true,
         }
     }
 }
@@ -87,6 +93,7 @@ pub fn fit_acc_centripetal(
     settings: &SpinFitSettings,
 ) -> Result<LineFit, FitError> {
     let mut averaged = Vec::with_capacity(runs.len());
+    let mut excluded = Vec::new();
     for (i, r) in runs.iter().enumerate() {
         let label = format!("{what}, run {i} ({:.0} RPM at {:.3} m)", r.rpm, r.radius_m);
         if r.rpm < 0.0 || r.radius_m < 0.0 {
@@ -96,15 +103,21 @@ pub fn fit_acc_centripetal(
             });
         }
         let reference_si = check_finite(&label, r.reference_m_s2())?;
-        let stats = check_steady(&label, r.counts, &settings.run)?;
+        let stats = match check_steady(&label, r.counts, &settings.run) {
+            Err(e @ FitError::Saturated { .. }) if settings.skip_saturated_runs => {
+                excluded.push(e);
+                continue;
+            }
+            other => other?,
+        };
         averaged.push(Averaged {
             reference_si,
             mean_counts: stats.mean_counts,
             sigma_counts: stats.sigma_counts,
-            samples: stats.samples,
+            samples: stats.samples_used,
         });
     }
-    fit_line(
+    let mut fit = fit_line(
         what,
         &averaged,
         &LineCriteria {
@@ -113,7 +126,9 @@ pub fn fit_acc_centripetal(
             max_residual_si: settings.max_residual_m_s2,
             unit: "m/s²",
         },
-    )
+    )?;
+    fit.excluded = excluded;
+    Ok(fit)
 }
 
 #[cfg(test)]

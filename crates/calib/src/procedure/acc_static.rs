@@ -4,15 +4,15 @@
 //! ±0.707 g; a least-squares line through the pose averages gives slope and
 //! offset.
 //!
-//! Each pose is averaged by its plain mean by default: on a truly static
-//! pose that is the unbiased estimate, while the thesis' flat-line
-//! detector (available as [`PoseAverage::FlatLine`]) truncates quantised
-//! noise around a non-integer centre and can shift the value by a few
-//! tenths of a count. Either way the pose must be steady.
+//! Each pose is averaged by a band mean by default (see
+//! [`RunAverage::BandMean`]): it drops LED spikes but not noise, so on a
+//! static pose it is unbiased; the thesis averaged each pose with its
+//! flat-line detector ([`RunAverage::FlatLine`]), whose last band is about
+//! one LSB wide and can shift quantised values by tenths of a count.
+//! Either way the pose must be steady.
 
-use super::flat_line::{FlatLineSettings, find_flat_line};
 use super::line_fit::{Averaged, LineCriteria, LineFit, fit_line};
-use super::samples::{SteadyLimits, check_finite, check_steady, to_f64};
+use super::samples::{RunAverage, SteadyLimits, check_finite, check_steady};
 use crate::error::{FitError, Sign};
 use crate::model::STANDARD_GRAVITY_M_S2;
 
@@ -24,15 +24,6 @@ pub struct StaticPose<'a> {
     pub reference_g: f64,
     /// The axis channel's counts while the node rests in the pose.
     pub counts: &'a [u16],
-}
-
-/// How a pose is reduced to one value.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum PoseAverage {
-    /// The mean of every sample.
-    Mean,
-    /// The thesis' flat-line detector.
-    FlatLine(FlatLineSettings),
 }
 
 /// What a static fit accepts.
@@ -48,8 +39,6 @@ pub struct StaticFitSettings {
     pub max_residual_m_s2: f64,
     /// The slope sign this axis must show.
     pub expected_sign: Option<Sign>,
-    /// How each pose is averaged.
-    pub average: PoseAverage,
 }
 
 impl Default for StaticFitSettings {
@@ -59,13 +48,15 @@ impl Default for StaticFitSettings {
                 min_samples: 100,
                 max_sigma_counts: 3.0,
                 max_drift_counts: 0.5,
+                average: RunAverage::BandMean {
+                    halfwidth_counts: 2.5,
+                },
             },
             min_poses: 3,
             gravity_m_s2: STANDARD_GRAVITY_M_S2,
             // 0.2 % of full scale (6 g).
             max_residual_m_s2: 0.002 * 6.0 * STANDARD_GRAVITY_M_S2,
             expected_sign: None,
-            average: PoseAverage::Mean,
         }
     }
 }
@@ -95,18 +86,11 @@ pub fn fit_acc_static(
             });
         }
         let stats = check_steady(&label, p.counts, &settings.pose)?;
-        let (mean_counts, sigma_counts) = match &settings.average {
-            PoseAverage::Mean => (stats.mean_counts, stats.sigma_counts),
-            PoseAverage::FlatLine(fl) => {
-                let f = find_flat_line(&label, &to_f64(p.counts), fl)?;
-                (f.at_rest, f.sigma)
-            }
-        };
         averaged.push(Averaged {
             reference_si,
-            mean_counts,
-            sigma_counts,
-            samples: stats.samples,
+            mean_counts: stats.mean_counts,
+            sigma_counts: stats.sigma_counts,
+            samples: stats.samples_used,
         });
     }
     fit_line(

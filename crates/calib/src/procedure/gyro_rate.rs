@@ -8,7 +8,7 @@
 //! its preset allows more spread and larger residuals.
 
 use super::line_fit::{Averaged, LineCriteria, LineFit, fit_line};
-use super::samples::{SteadyLimits, check_finite, check_steady};
+use super::samples::{RunAverage, SteadyLimits, check_finite, check_steady};
 use crate::error::{FitError, Sign};
 use std::f64::consts::PI;
 
@@ -42,36 +42,48 @@ pub struct RateFitSettings {
     pub max_residual_rad_s: f64,
     /// The slope sign this axis must show (from the nominal calibration).
     pub expected_sign: Option<Sign>,
+    /// Leave out runs with samples at the ADC limits (listed in
+    /// [`LineFit::excluded`]) instead of refusing the fit: runs near full
+    /// scale clip on channels whose slope or offset is off nominal.
+    pub skip_saturated_runs: bool,
 }
 
 impl RateFitSettings {
     /// A turntable for the low-range gyroscopes: steady, so tight limits
-    /// (residuals under 0.2 % of 300 °/s).
+    /// (residuals under 0.2 % of 300 °/s), and a band mean that drops LED
+    /// spikes. Three runs suffice (0 and ±200 °/s when ±300 °/s clip).
     pub fn turntable() -> Self {
         Self {
             run: SteadyLimits {
                 min_samples: 200,
                 max_sigma_counts: 3.0,
                 max_drift_counts: 0.5,
+                average: RunAverage::BandMean {
+                    halfwidth_counts: 2.5,
+                },
             },
-            min_runs: 4,
+            min_runs: 3,
             max_residual_rad_s: 0.002 * 300f64.to_radians(),
             expected_sign: None,
+            skip_saturated_runs: true,
         }
     }
 
     /// A drill for the high-range gyroscopes: wobble and speed variation,
-    /// residuals under 1 % of 10000 °/s.
+    /// residuals under 1 % of 10000 °/s; the plain mean, since the spread
+    /// is the wobble itself.
     pub fn drill() -> Self {
         Self {
             run: SteadyLimits {
                 min_samples: 200,
-                max_sigma_counts: 6.0,
+                max_sigma_counts: 8.0,
                 max_drift_counts: 1.5,
+                average: RunAverage::Mean,
             },
             min_runs: 4,
             max_residual_rad_s: 0.01 * 10_000f64.to_radians(),
             expected_sign: None,
+            skip_saturated_runs: true,
         }
     }
 
@@ -90,6 +102,7 @@ pub fn fit_gyro_rate(
     settings: &RateFitSettings,
 ) -> Result<LineFit, FitError> {
     let mut averaged = Vec::with_capacity(runs.len());
+    let mut excluded = Vec::new();
     for (i, r) in runs.iter().enumerate() {
         let label = format!(
             "{what}, run {i} ({:+.1} °/s)",
@@ -102,15 +115,21 @@ pub fn fit_gyro_rate(
             });
         }
         let reference_si = check_finite(&label, r.true_rate_rad_s())?;
-        let stats = check_steady(&label, r.counts, &settings.run)?;
+        let stats = match check_steady(&label, r.counts, &settings.run) {
+            Err(e @ FitError::Saturated { .. }) if settings.skip_saturated_runs => {
+                excluded.push(e);
+                continue;
+            }
+            other => other?,
+        };
         averaged.push(Averaged {
             reference_si,
             mean_counts: stats.mean_counts,
             sigma_counts: stats.sigma_counts,
-            samples: stats.samples,
+            samples: stats.samples_used,
         });
     }
-    fit_line(
+    let mut fit = fit_line(
         what,
         &averaged,
         &LineCriteria {
@@ -119,7 +138,9 @@ pub fn fit_gyro_rate(
             max_residual_si: settings.max_residual_rad_s,
             unit: "rad/s",
         },
-    )
+    )?;
+    fit.excluded = excluded;
+    Ok(fit)
 }
 
 #[cfg(test)]
@@ -188,6 +209,34 @@ mod tests {
         )
         .unwrap_err();
         assert!(matches!(e, FitError::SignContradiction { .. }), "{e}");
+    }
+
+    #[test]
+    fn clipped_runs_are_skipped_or_refused() {
+        let truth = ChannelCal::new(100.0, 520.0).unwrap();
+        let data: Vec<(f64, Vec<u16>)> = [-5.0, -3.5, 0.0, 3.5, 5.2]
+            .iter()
+            .map(|&w| (w * 60.0 / (2.0 * PI), run_counts(&truth, w, 500)))
+            .collect();
+        let runs: Vec<RateRun> = data
+            .iter()
+            .map(|(t, c)| RateRun {
+                tach_per_min: *t,
+                stripes: 1,
+                counts: c,
+            })
+            .collect();
+        let fit = fit_gyro_rate("g", &runs, &RateFitSettings::turntable()).unwrap();
+        assert_eq!(fit.excluded.len(), 1, "{:?}", fit.excluded);
+        assert_eq!(fit.points.len(), 4);
+        let strict = RateFitSettings {
+            skip_saturated_runs: false,
+            ..RateFitSettings::turntable()
+        };
+        assert!(matches!(
+            fit_gyro_rate("g", &runs, &strict),
+            Err(FitError::Saturated { .. })
+        ));
     }
 
     #[test]

@@ -58,6 +58,9 @@ pub struct LineFit {
     pub points: Vec<FitPoint>,
     /// Residual summary and verdict.
     pub quality: Quality,
+    /// Runs left out of the fit and why (saturated runs, when the
+    /// procedure's settings skip them rather than refuse).
+    pub excluded: Vec<FitError>,
 }
 
 /// What a line fit must satisfy.
@@ -199,6 +202,7 @@ pub fn fit_line(
             },
             verdict,
         },
+        excluded: Vec::new(),
     })
 }
 

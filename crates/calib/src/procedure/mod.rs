@@ -28,7 +28,7 @@ pub mod offset;
 pub mod samples;
 
 pub use acc_centripetal::{SpinFitSettings, SpinRun, fit_acc_centripetal, rpm_for_g};
-pub use acc_static::{PoseAverage, StaticFitSettings, StaticPose, fit_acc_static};
+pub use acc_static::{StaticFitSettings, StaticPose, fit_acc_static};
 pub use alignment::{Alignment, AlignmentSettings, align_node};
 pub use density::{DensityCheck, gaussian_vs_kde};
 pub use flat_line::{FlatLine, FlatLineSettings, find_flat_line};
@@ -36,4 +36,4 @@ pub use gyro_rate::{RateFitSettings, RateRun, fit_gyro_rate};
 pub use line_fit::{FitPoint, LineFit, Quality, Verdict};
 pub use multi_position::{FullFit, MultiPositionSettings, Position, fit_full_model};
 pub use offset::{OffsetRecalibration, OffsetSettings, recalibrate_offset};
-pub use samples::SteadyLimits;
+pub use samples::{RunAverage, SteadyLimits};

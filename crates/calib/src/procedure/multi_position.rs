@@ -140,6 +140,7 @@ pub fn fit_full_model(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::procedure::samples::RunAverage;
 
     #[test]
     fn recovers_cross_axis_terms() {
@@ -182,6 +183,7 @@ mod tests {
                 min_samples: 100,
                 max_sigma_counts: 3.0,
                 max_drift_counts: 0.5,
+                average: RunAverage::Mean,
             },
             max_residual_si: 0.1,
         };

@@ -1,6 +1,7 @@
 //! The checks every procedure runs on a run or pose before trusting its
 //! average: enough samples, none saturated, none non-finite, steady.
 
+use super::flat_line::{FlatLineSettings, find_flat_line};
 use crate::error::FitError;
 use crate::model::at_adc_limit;
 
@@ -20,6 +21,52 @@ pub fn to_f64(counts: &[u16]) -> Vec<f64> {
     counts.iter().map(|&c| f64::from(c)).collect()
 }
 
+/// How a run or pose is reduced to one value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RunAverage {
+    /// The mean of every sample: right for runs whose spread is the signal
+    /// itself (a wobbling drill).
+    Mean,
+    /// The mean within a fixed band around the centre, iterated from the
+    /// plain mean: drops outliers such as the 33 Hz LED spikes (2–6
+    /// counts) while a band several noise sigmas wide leaves the noise
+    /// itself untruncated, so the estimate stays unbiased.
+    BandMean {
+        /// Half-width of the band, counts.
+        halfwidth_counts: f64,
+    },
+    /// The thesis' shrinking-band flat-line detector (2.3.4). Its final
+    /// band is about one LSB wide, so on quantised noise around a
+    /// non-integer centre it can shift the value by tenths of a count.
+    FlatLine(FlatLineSettings),
+}
+
+/// The mean of `values` within `halfwidth` of a centre that is iterated
+/// from the plain mean until it settles.
+pub fn band_mean(values: &[f64], halfwidth: f64) -> (f64, f64, usize) {
+    let (mut centre, mut sigma) = mean_sigma(values);
+    let mut kept = values.len();
+    for _ in 0..20 {
+        let inside: Vec<f64> = values
+            .iter()
+            .copied()
+            .filter(|v| (v - centre).abs() <= halfwidth)
+            .collect();
+        if inside.is_empty() {
+            break;
+        }
+        let (m, s) = mean_sigma(&inside);
+        kept = inside.len();
+        sigma = s;
+        let done = (m - centre).abs() < 1e-9;
+        centre = m;
+        if done {
+            break;
+        }
+    }
+    (centre, sigma, kept)
+}
+
 /// Limits on one steady run or pose.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SteadyLimits {
@@ -30,15 +77,19 @@ pub struct SteadyLimits {
     /// Largest difference between the means of the first and second half,
     /// counts (a drifting drill, a node still settling).
     pub max_drift_counts: f64,
+    /// How the run's value is taken.
+    pub average: RunAverage,
 }
 
 /// What [`check_steady`] measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunStats {
-    /// Mean of all samples, counts.
+    /// The run's value by its [`RunAverage`], counts.
     pub mean_counts: f64,
-    /// Standard deviation, counts.
+    /// Standard deviation of the samples the value was taken from, counts.
     pub sigma_counts: f64,
+    /// Samples the value was taken from (all, or those within the band).
+    pub samples_used: usize,
     /// Second-half mean minus first-half mean, counts.
     pub drift_counts: f64,
     /// Samples.
@@ -89,9 +140,18 @@ pub fn check_steady(
             unit: "counts",
         });
     }
+    let (value, spread, used) = match &limits.average {
+        RunAverage::Mean => (mean, sigma, v.len()),
+        RunAverage::BandMean { halfwidth_counts } => band_mean(&v, *halfwidth_counts),
+        RunAverage::FlatLine(fl) => {
+            let f = find_flat_line(what, &v, fl)?;
+            (f.at_rest, f.sigma, f.samples_in_band)
+        }
+    };
     Ok(RunStats {
-        mean_counts: mean,
-        sigma_counts: sigma,
+        mean_counts: value,
+        sigma_counts: spread,
+        samples_used: used,
         drift_counts: drift,
         samples: counts.len(),
     })
@@ -116,7 +176,26 @@ mod tests {
         min_samples: 10,
         max_sigma_counts: 2.0,
         max_drift_counts: 0.5,
+        average: RunAverage::Mean,
     };
+
+    #[test]
+    fn band_mean_drops_spikes_only() {
+        // Noise between 511 and 513 (mean 511.9), every 30th sample a +5 spike.
+        let v: Vec<f64> = (0..3000)
+            .map(|i| {
+                let base = [
+                    511.0, 512.0, 512.0, 513.0, 511.0, 512.0, 512.0, 512.0, 511.0, 513.0,
+                ][i % 10];
+                if i % 30 == 7 { base + 5.0 } else { base }
+            })
+            .collect();
+        let (plain, _) = mean_sigma(&v);
+        let (m, _, kept) = band_mean(&v, 2.5);
+        assert!(plain > 512.05);
+        assert!((m - 511.9).abs() < 0.02, "{m}");
+        assert_eq!(kept, 2900);
+    }
 
     #[test]
     fn steady_run_passes() {
