@@ -73,15 +73,14 @@
 //! athlete's left, z forward (the throw). A left-handed athlete is the world
 //! mirror image (x → −x).
 //!
-//! # Not yet built
-//!
-//! The camera baseline (markers, 100/400 Hz, Butterworth, double
-//! differentiation) is not in this crate yet; [`filter`] and
-//! [`truth::AthleteModel::truth_from_kinematics`] (Newton–Euler from any
-//! link kinematics) are its building blocks.
+//! **Camera baseline** ([`camera`]): three markers per node, 100 or 400 Hz,
+//! 1 mm noise, zero-lag 20 Hz Butterworth on every coordinate, Kabsch fit,
+//! double differentiation and the same Newton–Euler; the estimate is a
+//! series of [`truth::TruthSample`] directly comparable with the truth.
 
 pub mod body;
 pub mod calibration;
+pub mod camera;
 pub mod chain;
 pub mod compass;
 pub mod dynamics;
