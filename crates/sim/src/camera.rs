@@ -165,9 +165,8 @@ pub fn process(
             })
             .collect();
         let com_local = model.chain.links[seg].com_m;
-        for k in 0..n {
-            let (r_node, p_node) =
-                fit_rigid(&layout, &[filtered[0][k], filtered[1][k], filtered[2][k]]);
+        for ((m0, m1), m2) in filtered[0].iter().zip(&filtered[1]).zip(&filtered[2]) {
+            let (r_node, p_node) = fit_rigid(&layout, &[*m0, *m1, *m2]);
             let r_seg = r_node * node.placement.node_to_segment.inverse();
             let origin = p_node - r_seg * node.placement.position_m;
             rots[seg].push(r_seg);
