@@ -78,17 +78,21 @@ fn bench_import(c: &mut Criterion) {
     let image = synthetic_log(40);
     let log = prepare_log_bytes("bench.log", &image, &FramingParams::default()).expect("decodes");
     let rows = log.rows();
+    eprintln!("{rows} sample rows in {} bytes of log", image.len());
     let dir = tempfile::tempdir().expect("tempdir");
     let mut group = c.benchmark_group("import");
     group.throughput(Throughput::Elements(rows));
     group.sample_size(10);
+    let mut n = 0;
     group.bench_function("commit_log (sample rows)", |b| {
-        let mut n = 0;
         b.iter_batched(
             || {
                 n += 1;
-                let path = dir.path().join(format!("bench{n}.db"));
-                let mut store = Store::open(&path).expect("open");
+                let mut store = if std::env::var_os("INKINE_BENCH_MEMORY").is_some() {
+                    Store::open_in_memory().expect("open")
+                } else {
+                    Store::open(dir.path().join(format!("bench{n}.db"))).expect("open")
+                };
                 let player = store
                     .add_player(&NewPlayer {
                         first_name: "Bench".into(),
@@ -118,9 +122,13 @@ fn bench_import(c: &mut Criterion) {
                 (store, session)
             },
             |(mut store, session)| {
-                store
+                let outcome = store
                     .commit_log(session, &log, GestureType::Pitch, &mut |_| {})
-                    .expect("import")
+                    .expect("import");
+                match outcome {
+                    inkine_store::ImportOutcome::Imported(s) => assert_eq!(s.samples_stored, rows),
+                    other => panic!("not imported: {other:?}"),
+                }
             },
             criterion::BatchSize::PerIteration,
         );
@@ -131,6 +139,13 @@ fn bench_import(c: &mut Criterion) {
     prep.sample_size(10);
     prep.bench_function("prepare_log (decode + frame, bytes)", |b| {
         b.iter(|| prepare_log_bytes("bench.log", &image, &FramingParams::default()).expect("ok"))
+    });
+    prep.bench_function("decode only (bytes)", |b| {
+        b.iter(|| {
+            inkine_protocol::LogDecoder::new(&image[..])
+                .finish()
+                .expect("ok")
+        })
     });
     prep.finish();
 }

@@ -61,6 +61,38 @@ impl NodeSamples {
         (self.high.len() + self.low.len() + self.compass.len() + self.mag.len()) as u64
     }
 
+    fn push(&mut self, t: f64, r: &inkine_protocol::TimedRecord) {
+        let imu = |s: &inkine_protocol::ImuRecord| RawImuSample {
+            node_time_ms: r.time_ms,
+            gyro_counts: s.gyro,
+            acc_counts: s.acc,
+        };
+        match r.record {
+            Record::High(s) => self.high.push((t, imu(&s))),
+            Record::Low(s) => self.low.push((t, imu(&s))),
+            Record::Compass(c) => self.compass.push((
+                t,
+                RawCompassSample {
+                    node_time_ms: r.time_ms,
+                    heading_decideg: c.heading_decideg,
+                    pitch_decideg: c.pitch_decideg,
+                    roll_decideg: c.roll_decideg,
+                },
+            )),
+            Record::Meta(m) => {
+                if let Meta::Magnetometer { raw } = m.meta {
+                    self.mag.push((
+                        t,
+                        RawMagSample {
+                            node_time_ms: r.time_ms,
+                            mag_counts: raw,
+                        },
+                    ));
+                }
+            }
+        }
+    }
+
     fn sort(&mut self) {
         self.high.sort_by_key(|s| s.1.node_time_ms);
         self.low.sort_by_key(|s| s.1.node_time_ms);
@@ -202,82 +234,64 @@ fn prepare<R: Read>(
         .map(|(n, m)| (*n, windows(m, params)))
         .collect();
 
-    // Pass 2: the samples inside the windows.
-    let mut framed: BTreeMap<u32, FramedGesture> = BTreeMap::new();
-    for (&node, ws) in &node_windows {
-        for w in ws {
-            let g = framed.entry(w.gesture).or_insert_with(|| FramedGesture {
-                number: w.gesture,
-                start_base_s: base_s(&alignment, node, w.start_ms),
-                end_base_s: base_s(&alignment, node, w.end_ms),
-                nodes: BTreeMap::new(),
-            });
-            g.nodes.entry(node).or_default();
-        }
-    }
+    // Pass 2: the samples inside the windows, block by block; a block
+    // outside every window (most of a day) is skipped whole.
+    let mut frames: BTreeMap<u8, NodeFrames> = node_windows
+        .into_iter()
+        .map(|(node, windows)| {
+            let maps = windows
+                .iter()
+                .map(|w| {
+                    // the clock fit is smooth over a window: map it linearly
+                    let b0 = base_s(&alignment, node, w.start_ms);
+                    let b1 = base_s(&alignment, node, w.end_ms);
+                    (b0, (b1 - b0) / (w.end_ms - w.start_ms) as f64)
+                })
+                .collect();
+            let buckets = vec![NodeSamples::default(); windows.len()];
+            (
+                node,
+                NodeFrames {
+                    windows,
+                    maps,
+                    buckets,
+                },
+            )
+        })
+        .collect();
     let mut reader = Hashing {
         inner: open()?,
         hasher: Sha256::new(),
     };
     let mut decoder = LogDecoder::new(&mut reader);
     let mut outside = 0u64;
-    let empty = Vec::new();
-    for r in decoder.records() {
-        let r = r.map_err(io_err)?;
-        let is_sample = matches!(
-            r.record,
-            Record::High(_)
-                | Record::Low(_)
-                | Record::Compass(_)
-                | Record::Meta(inkine_protocol::MetaRecord {
-                    meta: Meta::Magnetometer { .. },
-                    ..
-                })
-        );
-        if !is_sample {
+    let mut records = Vec::with_capacity(inkine_protocol::MAX_RECORDS_PER_BLOCK);
+    while let Some(block) = decoder.next_block().map_err(io_err)? {
+        records.clear();
+        records.extend(block.records());
+        let samples = records.iter().filter(|r| is_sample(&r.record)).count() as u64;
+        let Some(f) = frames.get_mut(&block.header().node_id) else {
+            outside += samples;
+            continue;
+        };
+        let lo = records.iter().map(|r| r.time_ms).min().unwrap_or(0);
+        let hi = records.iter().map(|r| r.time_ms).max().unwrap_or(0);
+        let first = f.windows.partition_point(|w| w.end_ms <= lo);
+        if f.windows.get(first).is_none_or(|w| w.start_ms > hi) {
+            outside += samples;
             continue;
         }
-        let ws = node_windows.get(&r.node).unwrap_or(&empty);
-        let Some(i) = window_of(ws, r.time_ms) else {
-            outside += 1;
-            continue;
-        };
-        let Some(bucket) = framed
-            .get_mut(&ws[i].gesture)
-            .and_then(|g| g.nodes.get_mut(&r.node))
-        else {
-            outside += 1;
-            continue;
-        };
-        let t = base_s(&alignment, r.node, r.time_ms);
-        let imu = |s: &inkine_protocol::ImuRecord| RawImuSample {
-            node_time_ms: r.time_ms,
-            gyro_counts: s.gyro,
-            acc_counts: s.acc,
-        };
-        match r.record {
-            Record::High(s) => bucket.high.push((t, imu(&s))),
-            Record::Low(s) => bucket.low.push((t, imu(&s))),
-            Record::Compass(c) => bucket.compass.push((
-                t,
-                RawCompassSample {
-                    node_time_ms: r.time_ms,
-                    heading_decideg: c.heading_decideg,
-                    pitch_decideg: c.pitch_decideg,
-                    roll_decideg: c.roll_decideg,
-                },
-            )),
-            Record::Meta(m) => {
-                if let Meta::Magnetometer { raw } = m.meta {
-                    bucket.mag.push((
-                        t,
-                        RawMagSample {
-                            node_time_ms: r.time_ms,
-                            mag_counts: raw,
-                        },
-                    ));
-                }
+        for r in &records {
+            if !is_sample(&r.record) {
+                continue;
             }
+            let Some(i) = window_of(&f.windows, r.time_ms) else {
+                outside += 1;
+                continue;
+            };
+            let (b0, rate) = f.maps[i];
+            let t = b0 + (r.time_ms - f.windows[i].start_ms) as f64 * rate;
+            f.buckets[i].push(t, r);
         }
     }
     drop(decoder);
@@ -285,6 +299,18 @@ fn prepare<R: Read>(
         return Err(StoreError::FileChanged {
             path: path.to_path_buf(),
         });
+    }
+    let mut framed: BTreeMap<u32, FramedGesture> = BTreeMap::new();
+    for (node, f) in frames {
+        for ((w, (b0, rate)), bucket) in f.windows.iter().zip(f.maps).zip(f.buckets) {
+            let g = framed.entry(w.gesture).or_insert_with(|| FramedGesture {
+                number: w.gesture,
+                start_base_s: b0,
+                end_base_s: b0 + (w.end_ms - w.start_ms) as f64 * rate,
+                nodes: BTreeMap::new(),
+            });
+            g.nodes.insert(node, bucket);
+        }
     }
     let mut gestures: Vec<FramedGesture> = framed.into_values().collect();
     for g in &mut gestures {
@@ -302,6 +328,21 @@ fn prepare<R: Read>(
         gestures,
         samples_outside_gestures: outside,
     })
+}
+
+/// One node's windows, their clock maps (base s at start, s per ms) and
+/// the samples collected in each.
+struct NodeFrames {
+    windows: Vec<Window>,
+    maps: Vec<(f64, f64)>,
+    buckets: Vec<NodeSamples>,
+}
+
+fn is_sample(r: &Record) -> bool {
+    match r {
+        Record::High(_) | Record::Low(_) | Record::Compass(_) => true,
+        Record::Meta(m) => matches!(m.meta, Meta::Magnetometer { .. }),
+    }
 }
 
 /// Base-station time in s, or node time where the node heard no beacon.
@@ -446,28 +487,97 @@ impl Store {
     }
 }
 
-fn write_imu(
-    stmt: &mut rusqlite::CachedStatement<'_>,
+/// A column value of a sample row.
+#[derive(Debug, Clone, Copy)]
+enum Cell {
+    Int(i64),
+    Real(f64),
+}
+
+impl rusqlite::ToSql for Cell {
+    fn to_sql(&self) -> rusqlite::Result<rusqlite::types::ToSqlOutput<'_>> {
+        Ok(match *self {
+            Cell::Int(v) => v.into(),
+            Cell::Real(v) => v.into(),
+        })
+    }
+}
+
+/// Rows per multi-row INSERT: one statement step per 64 rows instead of
+/// one per row is most of what makes bulk inserts fast in SQLite.
+const BATCH_ROWS: usize = 64;
+
+/// Inserts rows of `C` cells into `table (columns)` with cached multi-row
+/// statements, binding every value (never formatting one into SQL).
+fn insert_rows<const C: usize>(
+    tx: &rusqlite::Transaction<'_>,
+    table: &str,
+    columns: &str,
+    rows: impl Iterator<Item = [Cell; C]>,
+) -> rusqlite::Result<()> {
+    let tuple = format!("({})", vec!["?"; C].join(","));
+    let sql = |n: usize| {
+        format!(
+            "INSERT INTO {table} ({columns}) VALUES {}",
+            vec![tuple.as_str(); n].join(",")
+        )
+    };
+    let mut batch = tx.prepare_cached(&sql(BATCH_ROWS))?;
+    let mut single = tx.prepare_cached(&sql(1))?;
+    let mut pending: Vec<[Cell; C]> = Vec::with_capacity(BATCH_ROWS);
+    let mut flush = |pending: &mut Vec<[Cell; C]>, full: bool| -> rusqlite::Result<()> {
+        if full {
+            for (r, row) in pending.iter().enumerate() {
+                for (c, v) in row.iter().enumerate() {
+                    batch.raw_bind_parameter(r * C + c + 1, v)?;
+                }
+            }
+            batch.raw_execute()?;
+        } else {
+            for row in pending.iter() {
+                for (c, v) in row.iter().enumerate() {
+                    single.raw_bind_parameter(c + 1, v)?;
+                }
+                single.raw_execute()?;
+            }
+        }
+        pending.clear();
+        Ok(())
+    };
+    for row in rows {
+        pending.push(row);
+        if pending.len() == BATCH_ROWS {
+            flush(&mut pending, true)?;
+        }
+    }
+    flush(&mut pending, false)
+}
+
+const IMU_COLUMNS: &str = "PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, NODE_TIME_MS, \
+    BASE_TIME_S, GYRO_PITCH_COUNTS, GYRO_ROLL_COUNTS, GYRO_YAW_COUNTS, ACC_X_COUNTS, \
+    ACC_Y_COUNTS, ACC_Z_COUNTS";
+
+fn imu_rows(
     gesture: i64,
     node: u8,
     rows: &[(f64, RawImuSample)],
-) -> rusqlite::Result<()> {
-    for (i, (t, s)) in rows.iter().enumerate() {
-        stmt.execute(params![
-            gesture,
-            node,
-            i as i64,
-            s.node_time_ms as i64,
-            t,
-            s.gyro_counts[0],
-            s.gyro_counts[1],
-            s.gyro_counts[2],
-            s.acc_counts[0],
-            s.acc_counts[1],
-            s.acc_counts[2],
-        ])?;
-    }
-    Ok(())
+) -> impl Iterator<Item = [Cell; 11]> + '_ {
+    rows.iter().enumerate().map(move |(i, (t, s))| {
+        let c = |v: u16| Cell::Int(i64::from(v));
+        [
+            Cell::Int(gesture),
+            Cell::Int(i64::from(node)),
+            Cell::Int(i as i64),
+            Cell::Int(s.node_time_ms as i64),
+            Cell::Real(*t),
+            c(s.gyro_counts[0]),
+            c(s.gyro_counts[1]),
+            c(s.gyro_counts[2]),
+            c(s.acc_counts[0]),
+            c(s.acc_counts[1]),
+            c(s.acc_counts[2]),
+        ]
+    })
 }
 
 fn write_samples(
@@ -476,51 +586,59 @@ fn write_samples(
     node: u8,
     s: &NodeSamples,
 ) -> rusqlite::Result<()> {
-    const IMU_COLUMNS: &str = "(PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, NODE_TIME_MS,
-        BASE_TIME_S, GYRO_PITCH_COUNTS, GYRO_ROLL_COUNTS, GYRO_YAW_COUNTS, ACC_X_COUNTS,
-        ACC_Y_COUNTS, ACC_Z_COUNTS) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)";
-    let mut high = tx.prepare_cached(&format!("INSERT INTO RAW_GESTURE_DATA {IMU_COLUMNS}"))?;
-    write_imu(&mut high, gesture, node, &s.high)?;
-    let mut low = tx.prepare_cached(&format!("INSERT INTO RAW_LOW_GESTURE_DATA {IMU_COLUMNS}"))?;
-    write_imu(&mut low, gesture, node, &s.low)?;
-    let mut compass = tx.prepare_cached(
-        "INSERT INTO RAW_COMPASS_GESTURE_DATA (PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX,
-            SAMPLE_NUMBER, NODE_TIME_MS, BASE_TIME_S, HEADING_DECIDEG, PITCH_DECIDEG, ROLL_DECIDEG)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+    let n = i64::from(node);
+    insert_rows(
+        tx,
+        "RAW_GESTURE_DATA",
+        IMU_COLUMNS,
+        imu_rows(gesture, node, &s.high),
     )?;
-    for (i, (t, c)) in s.compass.iter().enumerate() {
-        // the thesis' sample number: the high-range sample this reading sits at
-        let sample_number = s
-            .high
-            .partition_point(|h| h.1.node_time_ms < c.node_time_ms);
-        compass.execute(params![
-            gesture,
-            node,
-            i as i64,
-            sample_number as i64,
-            c.node_time_ms as i64,
-            t,
-            c.heading_decideg,
-            c.pitch_decideg,
-            c.roll_decideg,
-        ])?;
-    }
-    let mut mag = tx.prepare_cached(
-        "INSERT INTO RAW_MAG_GESTURE_DATA (PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX,
-            NODE_TIME_MS, BASE_TIME_S, MAG_X_COUNTS, MAG_Y_COUNTS, MAG_Z_COUNTS)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+    insert_rows(
+        tx,
+        "RAW_LOW_GESTURE_DATA",
+        IMU_COLUMNS,
+        imu_rows(gesture, node, &s.low),
     )?;
-    for (i, (t, m)) in s.mag.iter().enumerate() {
-        mag.execute(params![
-            gesture,
-            node,
-            i as i64,
-            m.node_time_ms as i64,
-            t,
-            m.mag_counts[0],
-            m.mag_counts[1],
-            m.mag_counts[2],
-        ])?;
-    }
+    insert_rows(
+        tx,
+        "RAW_COMPASS_GESTURE_DATA",
+        "PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, SAMPLE_NUMBER, NODE_TIME_MS, \
+         BASE_TIME_S, HEADING_DECIDEG, PITCH_DECIDEG, ROLL_DECIDEG",
+        s.compass.iter().enumerate().map(|(i, (t, c))| {
+            // the thesis' sample number: the high-range sample this reading sits at
+            let sample_number = s
+                .high
+                .partition_point(|h| h.1.node_time_ms < c.node_time_ms);
+            [
+                Cell::Int(gesture),
+                Cell::Int(n),
+                Cell::Int(i as i64),
+                Cell::Int(sample_number as i64),
+                Cell::Int(c.node_time_ms as i64),
+                Cell::Real(*t),
+                Cell::Int(i64::from(c.heading_decideg)),
+                Cell::Int(i64::from(c.pitch_decideg)),
+                Cell::Int(i64::from(c.roll_decideg)),
+            ]
+        }),
+    )?;
+    insert_rows(
+        tx,
+        "RAW_MAG_GESTURE_DATA",
+        "PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, NODE_TIME_MS, BASE_TIME_S, \
+         MAG_X_COUNTS, MAG_Y_COUNTS, MAG_Z_COUNTS",
+        s.mag.iter().enumerate().map(|(i, (t, m))| {
+            [
+                Cell::Int(gesture),
+                Cell::Int(n),
+                Cell::Int(i as i64),
+                Cell::Int(m.node_time_ms as i64),
+                Cell::Real(*t),
+                Cell::Int(i64::from(m.mag_counts[0])),
+                Cell::Int(i64::from(m.mag_counts[1])),
+                Cell::Int(i64::from(m.mag_counts[2])),
+            ]
+        }),
+    )?;
     Ok(())
 }
