@@ -169,7 +169,7 @@ fn check(dir: &str) -> Result<String, String> {
             "{unlogged} ms of conversions before the first record"
         ));
     }
-    // Low-range records every 3 ms, from the slot-2 tick on.
+    // Low-range records every 3 ms, at counter values ≡ 2 (mod 3).
     let lows: Vec<(u64, ImuRecord)> = recs
         .iter()
         .filter_map(|r| match r.record {
@@ -177,24 +177,25 @@ fn check(dir: &str) -> Result<String, String> {
             _ => None,
         })
         .collect();
-    for (k, (t, l)) in lows.iter().enumerate() {
-        let want_t = first + 2 + 3 * k as u64;
-        if *t != want_t {
-            return Err(format!("low record {k} at {t} ms, expected {want_t}"));
-        }
+    // A record of the last high record's tick may sit in the next block,
+    // not yet streamed: compare the times before it.
+    let before_last = |v: &[u64]| v.iter().copied().filter(|&t| t < last).collect::<Vec<_>>();
+    let want_lows: Vec<u64> = (first + 2..last).filter(|t| t % 3 == 2).collect();
+    if before_last(&lows.iter().map(|l| l.0).collect::<Vec<_>>()) != want_lows {
+        return Err(format!(
+            "low records at the wrong times: {} of {}",
+            lows.len(),
+            want_lows.len()
+        ));
+    }
+    for (t, l) in &lows {
         let want = low(&trace, *t).ok_or("low conversions missing")?;
         if *l != want {
             return Err(format!("low record at {t} ms: {l:?}, fed {want:?}"));
         }
     }
-    if (lows.len() as u64) < (last - first + 1) / 3 {
-        return Err(format!(
-            "{} low records for {} ms",
-            lows.len(),
-            last - first + 1
-        ));
-    }
-    // The compass: one heading per 150 ms period, stamped at its request.
+    // The compass: requested at multiples of 150 ms, stamped at RxData (+5)
+    // with the answer to that request.
     let compass: Vec<(u64, CompassRecord)> = recs
         .iter()
         .filter_map(|r| match r.record {
@@ -202,14 +203,14 @@ fn check(dir: &str) -> Result<String, String> {
             _ => None,
         })
         .collect();
-    for (k, (t, c)) in compass.iter().enumerate() {
-        let want_t = first + 150 * k as u64;
-        if *t != want_t {
-            return Err(format!("compass record {k} at {t} ms, expected {want_t}"));
-        }
+    let want_compass: Vec<u64> = (first + 5..last).filter(|t| t % 150 == 5).collect();
+    if before_last(&compass.iter().map(|c| c.0).collect::<Vec<_>>()) != want_compass {
+        return Err(format!("compass records at the wrong times: {compass:?}"));
+    }
+    for (t, c) in &compass {
         let (cmd, b) = trace
             .answers
-            .get(t)
+            .get(&(t - 5))
             .ok_or(format!("no compass answer for {t}"))?;
         let h = Heading::from_bytes(*b);
         let want = CompassRecord {
@@ -221,13 +222,6 @@ fn check(dir: &str) -> Result<String, String> {
         if *cmd != 0x50 || *c != want {
             return Err(format!("compass at {t} ms: {c:?}, fed {want:?}"));
         }
-    }
-    if (compass.len() as u64) < (last - first).saturating_sub(5) / 150 {
-        return Err(format!(
-            "{} compass records for {} ms",
-            compass.len(),
-            last - first
-        ));
     }
     let metas = recs
         .iter()

@@ -226,18 +226,34 @@ impl<F> Radio for SimRadio<F> {
     }
 }
 
+/// Milliseconds one sector write takes, by sector index.
+pub type WriteTime = Box<dyn FnMut(u32) -> u64>;
+
 /// A RAM SD card: a raw sector area with a write time and stall windows.
-#[derive(Debug, Clone)]
 pub struct SimCard {
     sectors: Vec<[u8; BLOCK_LEN]>,
     capacity: u32,
     /// Milliseconds one sector write keeps the background busy.
     pub write_ms: u64,
+    /// If set, the write time of each sector instead of `write_ms` (a
+    /// card's occasional internal erase stalls, drawn by the caller).
+    pub write_time: Option<WriteTime>,
     /// Node-time windows `[start, end)` in ms: a write issued inside one
     /// completes only at its end (the card is busy erasing internally).
     pub stalls_ms: Vec<(u64, u64)>,
     /// Sector writes so far.
     pub writes: u64,
+    last_write_ms: u64,
+}
+
+impl core::fmt::Debug for SimCard {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("SimCard")
+            .field("sectors", &self.sectors.len())
+            .field("capacity", &self.capacity)
+            .field("writes", &self.writes)
+            .finish()
+    }
 }
 
 impl SimCard {
@@ -247,8 +263,10 @@ impl SimCard {
             sectors: Vec::new(),
             capacity,
             write_ms: 1,
+            write_time: None,
             stalls_ms: Vec::new(),
             writes: 0,
+            last_write_ms: 1,
         }
     }
 
@@ -279,7 +297,7 @@ impl SimCard {
             .map(|&(_, b)| b)
             .max()
             .unwrap_or(now_ms);
-        end + self.write_ms
+        end + self.last_write_ms
     }
 }
 
@@ -302,6 +320,10 @@ impl BlockStore for SimCard {
         }
         self.sectors[i] = *block;
         self.writes += 1;
+        self.last_write_ms = match &mut self.write_time {
+            Some(f) => f(index),
+            None => self.write_ms,
+        };
         Ok(())
     }
     fn read_block(&mut self, index: u32, block: &mut [u8; BLOCK_LEN]) -> Result<(), OutOfRange> {

@@ -124,6 +124,7 @@ pub struct LogQueue<const N: usize> {
     next_sequence: u32,
     unlogged_stall_loss: u32,
     lost_total: u32,
+    stall_lost_by_kind: [u32; 4],
 }
 
 impl<const N: usize> LogQueue<N> {
@@ -137,6 +138,7 @@ impl<const N: usize> LogQueue<N> {
             next_sequence,
             unlogged_stall_loss: 0,
             lost_total: 0,
+            stall_lost_by_kind: [0; 4],
         }
     }
 
@@ -152,6 +154,8 @@ impl<const N: usize> LogQueue<N> {
         if !self.open && !self.try_open(node_id, now_ms) {
             self.unlogged_stall_loss = self.unlogged_stall_loss.saturating_add(1);
             self.lost_total = self.lost_total.saturating_add(1);
+            let k = record.kind() as usize;
+            self.stall_lost_by_kind[k] = self.stall_lost_by_kind[k].saturating_add(1);
             return Logged::Lost;
         }
         let i = self.open_index();
@@ -194,6 +198,20 @@ impl<const N: usize> LogQueue<N> {
             self.open = false;
             self.queued += 1;
         }
+    }
+
+    /// Logs a stall loss still waiting for a block (nothing else will open
+    /// one once sampling stopped): opens a block for the loss record alone
+    /// and queues it, if a slot is free.
+    pub fn settle(&mut self, node_id: u8, now_ms: u32) {
+        if self.unlogged_stall_loss > 0 && !self.open && self.try_open(node_id, now_ms) {
+            self.close();
+        }
+    }
+
+    /// Records dropped for want of a free slot, by [`inkine_protocol::RecordKind`] code.
+    pub fn stall_lost_by_kind(&self) -> [u32; 4] {
+        self.stall_lost_by_kind
     }
 
     /// Queues the open block for the card if it holds anything (at stop).
@@ -284,6 +302,7 @@ pub struct Writer<S> {
     staged: bool,
     sector: [u8; BLOCK_LEN],
     written: u32,
+    full_lost_by_kind: [u32; 4],
 }
 
 impl<S: BlockStore> Writer<S> {
@@ -296,6 +315,7 @@ impl<S: BlockStore> Writer<S> {
             staged: false,
             sector: [0; BLOCK_LEN],
             written: next_index,
+            full_lost_by_kind: [0; 4],
         }
     }
 
@@ -344,6 +364,10 @@ impl<S: BlockStore> Writer<S> {
         }
         if self.written >= self.store.capacity_blocks() {
             self.staged = false;
+            for r in &self.staging.records {
+                let k = r.kind() as usize;
+                self.full_lost_by_kind[k] = self.full_lost_by_kind[k].saturating_add(1);
+            }
             return WriteStep::CardFull {
                 records: self.staging.records.len() as u32,
             };
@@ -358,6 +382,11 @@ impl<S: BlockStore> Writer<S> {
             }
             Err(_) => WriteStep::Failed,
         }
+    }
+
+    /// Records dropped because the card was full, by record kind code.
+    pub fn full_lost_by_kind(&self) -> [u32; 4] {
+        self.full_lost_by_kind
     }
 
     /// Whether a taken block is still waiting for a successful write.

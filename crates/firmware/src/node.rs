@@ -151,6 +151,11 @@ impl<S: BlockStore, R: Radio> Background<S, R> {
                 });
             }
         } else {
+            shared.with(|s| {
+                if !s.sampling {
+                    s.log.settle(s.config.node_id, s.now_ms);
+                }
+            });
             self.write_step(shared, &mut act);
         }
         act

@@ -20,11 +20,17 @@ const HIGH_INPUTS: [AdcInput; 6] = [
     AdcInput::HighAcc(Axis::Z),
 ];
 
+/// All three axes of a low-range set converted.
+const LOW_COMPLETE: u8 = 0b111;
+/// A conversion of the current set failed.
+const LOW_FAILED: u8 = 0b1000;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Request {
+    /// No transaction (or one cut by the start of sampling).
     Idle,
-    Sent { at_ms: u32 },
-    Unacked { at_ms: u32 },
+    Sent,
+    Unacked,
     Failed,
 }
 
@@ -35,7 +41,9 @@ pub struct Sampler<A, M, I> {
     compass: Hmc6343<I>,
     low_gyro: [u16; 3],
     low_acc: [u16; 3],
-    low_ok: bool,
+    /// Axes of the current low-range set converted so far (bit per axis);
+    /// `LOW_FAILED` once one of them failed.
+    low_have: u8,
     heading: Request,
     mag: Request,
 }
@@ -49,7 +57,7 @@ impl<A: Adc, M: AxisSelect, I: I2c> Sampler<A, M, I> {
             compass: Hmc6343::new(i2c),
             low_gyro: [0; 3],
             low_acc: [0; 3],
-            low_ok: false,
+            low_have: 0,
             heading: Request::Idle,
             mag: Request::Idle,
         }
@@ -78,6 +86,13 @@ impl<A: Adc, M: AxisSelect, I: I2c> Sampler<A, M, I> {
     pub fn tick<const N: usize>(&mut self, s: &mut Shared<N>) {
         s.now_ms = s.now_ms.wrapping_add(1);
         if s.sampling {
+            if s.slot == 0 {
+                // A set or a compass transaction in flight at the start
+                // belongs to no recording.
+                self.low_have = 0;
+                self.heading = Request::Idle;
+                self.mag = Request::Idle;
+            }
             self.sample(s);
             s.slot = s.slot.wrapping_add(1);
         }
@@ -86,7 +101,7 @@ impl<A: Adc, M: AxisSelect, I: I2c> Sampler<A, M, I> {
     fn sample<const N: usize>(&mut self, s: &mut Shared<N>) {
         let now = s.now_ms;
         let stamp = now as u16;
-        let plan = s.config.schedule.plan(s.slot);
+        let plan = s.config.schedule.plan(now);
 
         // Six high-range channels.
         let mut high = [0u16; 6];
@@ -107,16 +122,15 @@ impl<A: Adc, M: AxisSelect, I: I2c> Sampler<A, M, I> {
             Self::fault(s, LossReason::AdcFault);
         }
 
-        // One low-range axis pair through the mux. At slot 0 the mux may
-        // still point elsewhere; selecting an axis it already routes costs
-        // no pin traffic.
+        // One low-range axis pair through the mux. At the first slot the mux
+        // may still point elsewhere; selecting an axis it already routes
+        // costs no pin traffic.
         let axis = plan.low_axis;
+        let bit = 1u8 << axis.index();
         if axis == Axis::X {
-            self.low_ok = true;
+            self.low_have = 0;
         }
-        if s.slot == 0 && self.mux.select(axis).is_err() {
-            self.low_ok = false;
-        }
+        let mut ok = !(s.slot == 0 && self.mux.select(axis).is_err());
         let i = axis.index();
         match (
             self.convert(AdcInput::LowGyroMux),
@@ -126,22 +140,29 @@ impl<A: Adc, M: AxisSelect, I: I2c> Sampler<A, M, I> {
                 self.low_gyro[i] = g;
                 self.low_acc[i] = a;
             }
-            _ => self.low_ok = false,
+            _ => ok = false,
         }
         // Switch now so the analog path settles for the rest of the slot.
         if self.mux.select(axis.next()).is_err() {
-            self.low_ok = false;
+            ok = false;
+        }
+        // A set counts from its x slot on; one cut by the start is skipped.
+        if axis == Axis::X || self.low_have != 0 {
+            self.low_have |= if ok { bit } else { LOW_FAILED };
         }
         if plan.low_complete {
-            if self.low_ok {
-                s.log(Record::Low(ImuRecord {
-                    gyro: self.low_gyro,
-                    acc: self.low_acc,
-                    timestamp_ms: stamp,
-                }));
-            } else {
-                Self::fault(s, LossReason::AdcFault);
+            match self.low_have {
+                0 => {}
+                LOW_COMPLETE => {
+                    s.log(Record::Low(ImuRecord {
+                        gyro: self.low_gyro,
+                        acc: self.low_acc,
+                        timestamp_ms: stamp,
+                    }));
+                }
+                _ => Self::fault(s, LossReason::AdcFault),
             }
+            self.low_have = 0;
         }
 
         if let Some(step) = plan.compass {
@@ -149,62 +170,60 @@ impl<A: Adc, M: AxisSelect, I: I2c> Sampler<A, M, I> {
         }
     }
 
-    fn send(&mut self, command: u8, at_ms: u32) -> Request {
+    fn send(&mut self, command: u8) -> Request {
         match self.compass.request(command) {
-            Ok(()) => Request::Sent { at_ms },
-            Err(_) => Request::Unacked { at_ms },
+            Ok(()) => Request::Sent,
+            Err(_) => Request::Unacked,
         }
     }
 
     fn resend(&mut self, r: Request, command: u8) -> Request {
         match r {
-            Request::Unacked { at_ms } => match self.compass.request(command) {
-                Ok(()) => Request::Sent { at_ms },
+            Request::Unacked => match self.compass.request(command) {
+                Ok(()) => Request::Sent,
                 Err(_) => Request::Failed,
             },
             other => other,
         }
     }
 
+    /// Records are stamped with their RxData slot, `now`.
     fn compass_step<const N: usize>(&mut self, step: CompassStep, now: u32, s: &mut Shared<N>) {
+        let stamp = now as u16;
         match step {
-            CompassStep::RequestHeading => self.heading = self.send(cmd::POST_HEADING, now),
+            CompassStep::RequestHeading => self.heading = self.send(cmd::POST_HEADING),
             CompassStep::AckHeading => self.heading = self.resend(self.heading, cmd::POST_HEADING),
             CompassStep::ReadHeading => {
-                let req = core::mem::replace(&mut self.heading, Request::Idle);
-                let got = match req {
-                    Request::Sent { at_ms } => self.compass.read_heading().ok().map(|h| (at_ms, h)),
-                    _ => None,
-                };
-                match got {
-                    Some((at_ms, h)) => {
-                        s.log(Record::Compass(CompassRecord {
-                            heading_decideg: h.heading_decideg,
-                            pitch_decideg: h.pitch_decideg,
-                            roll_decideg: h.roll_decideg,
-                            timestamp_ms: at_ms as u16,
-                        }));
+                match core::mem::replace(&mut self.heading, Request::Idle) {
+                    Request::Idle => {}
+                    Request::Sent => match self.compass.read_heading() {
+                        Ok(h) => {
+                            s.log(Record::Compass(CompassRecord {
+                                heading_decideg: h.heading_decideg,
+                                pitch_decideg: h.pitch_decideg,
+                                roll_decideg: h.roll_decideg,
+                                timestamp_ms: stamp,
+                            }));
+                        }
+                        Err(_) => Self::fault(s, LossReason::CompassTimeout),
+                    },
+                    Request::Unacked | Request::Failed => {
+                        Self::fault(s, LossReason::CompassTimeout)
                     }
-                    None => Self::fault(s, LossReason::CompassTimeout),
                 }
             }
-            CompassStep::RequestMag => self.mag = self.send(cmd::POST_MAG, now),
+            CompassStep::RequestMag => self.mag = self.send(cmd::POST_MAG),
             CompassStep::AckMag => self.mag = self.resend(self.mag, cmd::POST_MAG),
-            CompassStep::ReadMag => {
-                let req = core::mem::replace(&mut self.mag, Request::Idle);
-                let got = match req {
-                    Request::Sent { at_ms } => {
-                        self.compass.read_magnetometer().ok().map(|m| (at_ms, m))
+            CompassStep::ReadMag => match core::mem::replace(&mut self.mag, Request::Idle) {
+                Request::Idle => {}
+                Request::Sent => match self.compass.read_magnetometer() {
+                    Ok(raw) => {
+                        s.log_meta(Meta::Magnetometer { raw });
                     }
-                    _ => None,
-                };
-                match got {
-                    Some((at_ms, raw)) => {
-                        s.log_meta_at(at_ms, Meta::Magnetometer { raw });
-                    }
-                    None => Self::fault(s, LossReason::CompassTimeout),
-                }
-            }
+                    Err(_) => Self::fault(s, LossReason::CompassTimeout),
+                },
+                Request::Unacked | Request::Failed => Self::fault(s, LossReason::CompassTimeout),
+            },
         }
     }
 
@@ -304,7 +323,8 @@ mod tests {
         let mut i = 0;
         for slot in 0..periods * 150 {
             let t = slot + 1;
-            let axis = Axis::ALL[(slot % 3) as usize];
+            // Phases follow the counter, which reads 1 in the first slot.
+            let axis = Axis::ALL[(t % 3) as usize];
             let mut want: Vec<Ev> = HIGH_INPUTS
                 .iter()
                 .map(|&h| Ev::Convert(h, Some(axis)))
@@ -313,14 +333,16 @@ mod tests {
                 want.clear();
                 // Before the first select the mux state is unknown.
                 want.extend(HIGH_INPUTS.iter().map(|&h| Ev::Convert(h, None)));
-                want.push(Ev::Select(Axis::X));
+                want.push(Ev::Select(axis));
             }
             want.push(Ev::Convert(AdcInput::LowGyroMux, Some(axis)));
             want.push(Ev::Convert(AdcInput::LowAccMux, Some(axis)));
             want.push(Ev::Select(axis.next()));
-            match slot % 150 {
+            // The heading transaction of 0..=5 is cut by the start at 1 (its
+            // read at 5 does nothing); the magnetometer's of 6..=11 is whole.
+            match t % 150 {
                 0 => want.push(Ev::I2cWrite(0x50)),
-                5 => want.push(Ev::I2cRead),
+                5 if t > 150 => want.push(Ev::I2cRead),
                 6 => want.push(Ev::I2cWrite(0x45)),
                 11 => want.push(Ev::I2cRead),
                 _ => {}

@@ -1,5 +1,8 @@
 //! The sampling timetable of thesis Fig. 2.5, as a pure function of the
-//! slot number (milliseconds since sampling started).
+//! node's 1 ms counter: the phases follow the counter itself, so every
+//! low-range record lands on a counter value ≡ 2 (mod 3) and every compass
+//! request on a multiple of the compass period, whenever sampling started
+//! (a set or transaction cut by the start is skipped, not counted lost).
 //!
 //! - Every slot: the six high-range channels.
 //! - Every slot: one low-range gyroscope axis and the same low-range
@@ -9,7 +12,8 @@
 //!   ("Req"), its acknowledgement at offset 2 ("RxReq"; a request the chip
 //!   did not acknowledge is re-sent here) and the 6-byte data read at
 //!   offset 5 ("RxData"). With the magnetometer enabled, the same three
-//!   steps follow for the raw field (0x45) at offsets 6, 8 and 11.
+//!   steps follow for the raw field (0x45) at offsets 6, 8 and 11. Compass
+//!   and magnetometer records are stamped with their RxData slot.
 
 use crate::adc::Axis;
 
@@ -77,9 +81,10 @@ impl Default for Schedule {
 }
 
 impl Schedule {
-    /// The plan of slot `slot` (ms since sampling started). Integer maths
-    /// only: one 32-bit remainder per divisor.
-    pub fn plan(&self, slot: u32) -> SlotPlan {
+    /// The plan of the slot at counter value `now_ms`. Integer maths only:
+    /// one 32-bit remainder per divisor.
+    pub fn plan(&self, now_ms: u32) -> SlotPlan {
+        let slot = now_ms;
         let low_axis = match slot % 3 {
             0 => Axis::X,
             1 => Axis::Y,

@@ -14,38 +14,51 @@ use inkine_protocol::{
 
 const START: u64 = 1000;
 
-fn check_full_session(recs: &[inkine_protocol::TimedRecord], start: u64, slots: u64) {
+/// Checks a session sampled in counter values `first..=last`: every
+/// sample present, in order, at its time, with the value fed.
+fn check_full_session(recs: &[inkine_protocol::TimedRecord], first: u64, last: u64) {
     let highs = of_kind(recs, |r| matches!(r, Record::High(_)));
-    assert_eq!(highs.len() as u64, slots);
+    assert_eq!(highs.len() as u64, last - first + 1);
     for (i, (t, r)) in highs.iter().enumerate() {
-        let want_t = start + 1 + i as u64;
+        let want_t = first + i as u64;
         assert_eq!(*t, want_t);
         assert_eq!(*r, Record::High(expected_high(want_t)));
     }
+    // Low sets follow the counter: x at ≡ 0, z (the record) at ≡ 2 mod 3.
     let lows = of_kind(recs, |r| matches!(r, Record::Low(_)));
-    assert_eq!(lows.len() as u64, slots / 3);
-    for (k, (t, r)) in lows.iter().enumerate() {
-        let want_t = start + 3 + 3 * k as u64;
-        assert_eq!(*t, want_t);
-        assert_eq!(*r, Record::Low(expected_low(want_t)));
+    let want_lows: Vec<u64> = (first + 2..=last).filter(|t| t % 3 == 2).collect();
+    assert_eq!(lows.iter().map(|l| l.0).collect::<Vec<_>>(), want_lows);
+    for (t, r) in &lows {
+        assert_eq!(*r, Record::Low(expected_low(*t)));
     }
+    // Requests at multiples of 150, records stamped at RxData (+5) with
+    // the answer to the request.
     let compass = of_kind(recs, |r| matches!(r, Record::Compass(_)));
-    // A heading read completes 5 ms after its request.
-    assert_eq!(compass.len() as u64, (slots - 6) / 150 + 1);
-    for (k, (t, r)) in compass.iter().enumerate() {
-        let want_t = start + 1 + 150 * k as u64;
-        assert_eq!(*t, want_t);
-        let h = heading(want_t);
+    let want_compass: Vec<u64> = (first + 5..=last).filter(|t| t % 150 == 5).collect();
+    assert_eq!(
+        compass.iter().map(|c| c.0).collect::<Vec<_>>(),
+        want_compass
+    );
+    for (t, r) in &compass {
+        let h = heading(t - 5);
         assert_eq!(
             *r,
             Record::Compass(CompassRecord {
                 heading_decideg: h.heading_decideg,
                 pitch_decideg: h.pitch_decideg,
                 roll_decideg: h.roll_decideg,
-                timestamp_ms: want_t as u16,
+                timestamp_ms: *t as u16,
             })
         );
     }
+}
+
+/// Every sample a session sampling `first..=last` should log.
+fn sample_count(first: u64, last: u64) -> u64 {
+    let highs = last - first + 1;
+    let lows = (first + 2..=last).filter(|t| t % 3 == 2).count() as u64;
+    let compass = (first + 5..=last).filter(|t| t % 150 == 5).count() as u64;
+    highs + lows + compass
 }
 
 #[test]
@@ -59,7 +72,7 @@ fn a_whole_session_decodes_with_every_sample_accounted_for() {
     assert_eq!(node.missing_sequences, 0);
     assert_eq!(node.records_lost_on_node, 0);
     assert_eq!(node.first_sequence, Some(0));
-    check_full_session(&recs, START, slots);
+    check_full_session(&recs, START + 1, START + slots);
     // The recording describes itself: configuration first, stop last.
     let metas = of_kind(&recs, |r| matches!(r, Record::Meta(_)));
     let keys: Vec<_> = metas
@@ -104,24 +117,22 @@ fn magnetometer_mode_logs_the_raw_field_at_the_compass_rate() {
             })
         )
     });
+    // 0x45 at offset 6 of each period, read (and stamped) at 11.
+    let want: Vec<u64> = (START + 1..=START + 1500)
+        .filter(|t| t % 150 == 11)
+        .collect();
+    assert_eq!(mags.iter().map(|m| m.0).collect::<Vec<_>>(), want);
     assert_eq!(mags.len(), 10);
-    for (k, (t, r)) in mags.iter().enumerate() {
-        let want = START + 1 + 150 * k as u64 + 6;
-        assert_eq!(*t, want);
+    for (t, r) in &mags {
         assert_eq!(
             *r,
             Record::Meta(MetaRecord {
-                timestamp_ms: want as u16,
-                meta: Meta::Magnetometer { raw: field(want) }
+                timestamp_ms: *t as u16,
+                meta: Meta::Magnetometer { raw: field(t - 5) }
             })
         );
     }
-    check_full_session(&recs, START, 1500);
-}
-
-/// Everything a session of `slots` should log besides meta records.
-fn sample_count(slots: u64) -> u64 {
-    slots + slots / 3 + (slots - 6) / 150 + 1
+    check_full_session(&recs, START + 1, START + 1500);
 }
 
 fn stalled_session(
@@ -152,7 +163,7 @@ fn a_stall_shorter_than_the_ring_loses_nothing() {
     let (recs, acc, lost) = stalled_session(150);
     assert_eq!(lost, 0);
     assert_eq!(acc.nodes[&5].records_lost_on_node, 0);
-    check_full_session(&recs, 1, 2999);
+    check_full_session(&recs, 2, 3000);
 }
 
 #[test]
@@ -180,7 +191,7 @@ fn a_long_stall_is_counted_and_logged_and_everything_else_survives() {
         .iter()
         .filter(|r| r.record.kind() != RecordKind::Meta)
         .count() as u64;
-    assert_eq!(samples + u64::from(lost), sample_count(2999));
+    assert_eq!(samples + u64::from(lost), sample_count(2, 3000));
     // What survived is exactly what was fed, and the gap is contiguous.
     let highs = of_kind(&recs, |r| matches!(r, Record::High(_)));
     let mut gaps = 0;
@@ -209,9 +220,12 @@ fn a_full_card_stops_at_its_end_and_counts_the_rest() {
     assert_eq!(lost, sh.stats.card_full_lost);
     drop(sh);
     let (recs, _) = decode_all(&node.image()[..]).unwrap();
-    // Every record is on the card or counted: 1999 slots of samples plus
+    // Every record is on the card or counted: the samples of 2..=2000 plus
     // seven configuration records at the start and one at the stop.
-    assert_eq!(recs.len() as u64 + u64::from(lost), sample_count(1999) + 8);
+    assert_eq!(
+        recs.len() as u64 + u64::from(lost),
+        sample_count(2, 2000) + 8
+    );
     let highs = of_kind(&recs, |r| matches!(r, Record::High(_)));
     for (i, (t, r)) in highs.iter().enumerate() {
         assert_eq!(*t, 2 + i as u64);
@@ -222,12 +236,12 @@ fn a_full_card_stops_at_its_end_and_counts_the_rest() {
 #[test]
 fn compass_and_adc_faults_are_logged_as_loss_records() {
     let faults = Faults {
-        // The request at 160 and its retry at 162 fall in the window.
-        compass_nack_ms: vec![(160, 165)],
+        // The request at 300 and its retry at 302 fall in the window.
+        compass_nack_ms: vec![(300, 305)],
         adc_fault_ms: vec![(400, 402)],
     };
     let mut node = HostNode::with_faults(CodedFeed, NodeConfig::new(1), SimCard::new(100), faults);
-    // Handled in ms 9: slot 0 is tick 10.
+    // Handled in ms 9: sampling from tick 10.
     node.command(9, Command::StartSampling);
     node.command(1000, Command::StopSampling);
     node.run_until(1001);
@@ -243,22 +257,23 @@ fn compass_and_adc_faults_are_logged_as_loss_records() {
             _ => None,
         })
         .collect();
-    // ms 400 and 401: two high records; the low record of 400..=402 (x at
-    // 400, z at 402) is incomplete. Heading of 160 read at 165: lost.
+    // Conversions fail in ms 400 and 401: two high records, and the low set
+    // 399..=401 (its y and z pairs), reported at its z slot. The heading
+    // requested at 300 is due at 305: lost.
     assert_eq!(
         losses,
         vec![
-            (165, LossReason::CompassTimeout, 1),
+            (305, LossReason::CompassTimeout, 1),
             (400, LossReason::AdcFault, 1),
             (401, LossReason::AdcFault, 1),
-            (402, LossReason::AdcFault, 1),
+            (401, LossReason::AdcFault, 1),
         ]
     );
     let compass_times: Vec<u64> = of_kind(&recs, |r| matches!(r, Record::Compass(_)))
         .iter()
         .map(|c| c.0)
         .collect();
-    assert_eq!(compass_times, [10, 310, 460, 610, 760, 910]);
+    assert_eq!(compass_times, [155, 455, 605, 755, 905]);
     assert_eq!(node.shared().stats.fault_lost, 4);
 }
 

@@ -238,13 +238,14 @@ fn reconfigure_applies_when_stopped_and_is_logged_at_start() {
     assert!(cfg.contains(&(9, ConfigKey::MAGNETOMETER, 1)));
     assert!(cfg.contains(&(9, ConfigKey::NODE_ID, 9)));
     assert!(cfg.contains(&(310, ConfigKey::BEACON_LOG_DIVIDER, 4)));
-    // The 100 ms compass period took effect.
+    // The 100 ms compass period took effect: requests at 100, 200, 300,
+    // records at RxData, 5 ms later (sampling ran 10..=400).
     let compass: Vec<u64> = recs
         .iter()
         .filter(|r| matches!(r.record, Record::Compass(_)))
         .map(|r| r.time_ms)
         .collect();
-    assert_eq!(compass, [10, 110, 210, 310]);
+    assert_eq!(compass, [105, 205, 305]);
 }
 
 #[test]
