@@ -179,13 +179,13 @@ impl Gesture {
         b.tr(EL_FLEX, -0.65 * s, 0.6 * s, 72.0);
         b.tr(WR_FLEX, -0.13 * k, 0.14 * k, -40.0);
         // Stride and pelvis rotation (kinematic sequence: pelvis, trunk, arm).
-        b.tr(PELVIS_YAW, -0.095 * k, 0.34 * k, 105.0);
+        b.tr(PELVIS_YAW, -0.095 * k, 0.34 * k, 118.0);
         b.tr(TRUNK_ROT, -0.22 * k, 0.2 * k, -30.0);
-        b.tr(TRUNK_ROT, -0.055 * k, 0.17 * k, 31.0);
+        b.tr(TRUNK_ROT, -0.07 * k, 0.26 * k, 40.0);
         b.tr(TRUNK_FLEX, -0.025 * k, 0.2 * k, -45.0);
         b.tr(TRUNK_BEND, -0.05 * k, 0.24 * k, -22.0);
         // Late cocking to maximum external rotation, then arm acceleration.
-        b.tr(SH_ROT, -0.1 * k, 0.13 * k, -80.0);
+        b.tr(SH_ROT, -0.12 * k, 0.17 * k, -80.0);
         b.tr(SH_ROT, -0.004 * k, 0.044 * k, 140.0);
         b.tr(SH_PLANE, -0.05 * k, 0.15 * k, 28.0);
         b.tr(SH_ELEV, -0.03 * k, 0.15 * k, -6.0);
@@ -295,11 +295,12 @@ impl Gesture {
         rest[EL_CARRY] = 10.0;
         let mut b = Build::new(rest, start_s, seed, p.variability);
         let s = p.duration_scale.max(0.1) / p.intensity.max(0.05);
+        // Rates stay inside the low-range gyroscopes' ±300 °/s.
         b.tr(SH_ELEV, 0.4 * s, 0.8 * s, -82.0);
-        b.tr(SH_ROT, 1.1 * s, 0.5 * s, -60.0);
-        b.tr(SH_ROT, 1.6 * s, 0.5 * s, 100.0);
-        b.tr(SH_ROT, 2.1 * s, 0.5 * s, -40.0);
-        b.back(SH_ELEV, 2.8 * s, 0.7 * s);
+        b.tr(SH_ROT, 1.3 * s, 0.8 * s, -60.0);
+        b.tr(SH_ROT, 2.1 * s, 0.8 * s, 90.0);
+        b.back(SH_ROT, 2.8 * s, 0.6 * s);
+        b.back(SH_ELEV, 3.5 * s, 0.8 * s);
         let spans: Vec<_> = b.coords.iter().filter_map(|t| t.active_span()).collect();
         Gesture {
             kind: GestureKind::ArmRoll,
@@ -311,7 +312,7 @@ impl Gesture {
             ],
             instants: Instants {
                 start_s: spans.iter().fold(f64::INFINITY, |a, s| a.min(s.0)),
-                peak_s: start_s + 1.6 * s,
+                peak_s: start_s + 2.1 * s,
                 release_s: None,
                 end_s: spans.iter().fold(f64::NEG_INFINITY, |a, s| a.max(s.1)),
             },

@@ -455,6 +455,18 @@ impl GestureTruth {
         }
     }
 
+    /// Truth at every tick of a node's own 1 ms clock within the span:
+    /// `(node ms, sample)` pairs, so node records can be compared with the
+    /// truth at the instants they were sampled.
+    pub fn on_node_clock(&self, clock: &crate::sensor::NodeClock) -> Vec<(u64, TruthSample)> {
+        let (a, b) = self.span_s();
+        let k0 = (clock.node_us(a).max(0.0) / 1000.0).ceil() as u64;
+        let k1 = (clock.node_us(b).max(0.0) / 1000.0).floor() as u64;
+        (k0..=k1)
+            .map(|k| (k, self.at(clock.session_s(k * 1000))))
+            .collect()
+    }
+
     /// The 10 kHz table.
     pub fn fine(&self) -> TruthTable {
         self.table(FINE_RATE_HZ)

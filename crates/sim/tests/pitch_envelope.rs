@@ -12,13 +12,17 @@ use std::sync::Arc;
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 
 fn table(hand: Handedness) -> TruthTable {
+    table_seeded(hand, 7)
+}
+
+fn table_seeded(hand: Handedness, seed: u64) -> TruthTable {
     let model = Arc::new(AthleteModel::new(
         Anthropometrics::default(),
         BspTable::DeLeva,
         hand,
     ));
     let release = 2.0;
-    let gesture = Gesture::pitch(release, &GestureParams::default(), 7);
+    let gesture = Gesture::pitch(release, &GestureParams::default(), seed);
     // Only the throw itself is needed for the peaks.
     let gt = GestureTruth {
         model,
@@ -60,7 +64,13 @@ fn within(name: &str, x: f64, mean: f64, sd: f64, k: f64) {
 
 #[test]
 fn pitch_is_inside_the_college_envelope() {
-    let t = table(Handedness::Right);
+    // Three pitches of a session: the seed varies rates and angles by ±3 %.
+    for seed in [7, 8, 9] {
+        check_envelope(&table_seeded(Handedness::Right, seed));
+    }
+}
+
+fn check_envelope(t: &TruthTable) {
     let s = &t.samples;
     let dt = 1e-3;
     let er: Vec<f64> = s
@@ -114,14 +124,14 @@ fn pitch_is_inside_the_college_envelope() {
             .map(|x| x.clinical.elbow_varus_moment_n_m)
             .collect(),
     );
-    within("elbow varus moment (N m)", varus.filtered, 111.0, 20.0, 3.0);
+    within("elbow varus moment (N m)", varus.filtered, 111.0, 20.0, 2.0);
     assert!(varus.raw > varus.filtered);
     let irm = peaks(
         s.iter()
             .map(|x| x.clinical.shoulder_ir_moment_n_m)
             .collect(),
     );
-    within("shoulder IR moment (N m)", irm.filtered, 106.0, 19.0, 3.0);
+    within("shoulder IR moment (N m)", irm.filtered, 106.0, 19.0, 2.0);
     // Arm acceleration (MER to release) of 30–50 ms.
     let release = t.instants.release_s.unwrap_or(0.0);
     let i_mer = er
