@@ -1,2 +1,140 @@
-//! placeholder, replaced below
-fn main() {}
+//! The online orientation filter per sample, side by side with VQF (`vqf-rs`) on the
+//! same data: 10 s of 1 kHz gyro and accelerometer with the magnetometer every 150 ms,
+//! a node turning through 90° turns with rests between, with sensor noise.
+//!
+//! Run: `cargo bench -p inkine-fusion --bench orientation -- --warm-up-time 1 --measurement-time 3`
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use inkine_fusion::frames::world;
+use inkine_fusion::orientation::{HeadingInput, OrientationFilter, Settings, ThesisKalman};
+use nalgebra::{UnitQuaternion, Vector3};
+use std::hint::black_box;
+use vqf_rs::VQF;
+
+const DT: f64 = 0.001;
+const MAG_EVERY: usize = 150;
+
+struct Data {
+    gyro: Vec<Vector3<f64>>,
+    acc: Vec<Vector3<f64>>,
+    mag: Vec<Vector3<f64>>,
+}
+
+/// A small deterministic generator of roughly Gaussian noise (sum of uniforms).
+struct Noise(u64);
+
+impl Noise {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+    fn gauss(&mut self) -> f64 {
+        (0..4).map(|_| self.uniform()).sum::<f64>() * 3f64.sqrt()
+    }
+    fn vec(&mut self, sigma: f64) -> Vector3<f64> {
+        Vector3::new(self.gauss(), self.gauss(), self.gauss()) * sigma
+    }
+}
+
+fn data() -> Data {
+    let dip = 60f64.to_radians();
+    let field = (world::forward() * dip.cos() - world::up() * dip.sin()) * 48.0;
+    let rate = core::f64::consts::FRAC_PI_2 / 0.5;
+    let axes = [
+        Vector3::x(),
+        Vector3::y(),
+        Vector3::z(),
+        Vector3::new(1.0, 1.0, -1.0).normalize(),
+    ];
+    let mut noise = Noise(0x9e37_79b9_7f4a_7c15);
+    let mut q = UnitQuaternion::from_euler_angles(0.2, -0.4, 1.0);
+    let mut d = Data {
+        gyro: vec![],
+        acc: vec![],
+        mag: vec![],
+    };
+    for k in 0..10_000usize {
+        let phase = (k / 500) % 2; // 0.5 s turn, 0.5 s rest
+        let w = if phase == 0 {
+            axes[(k / 1000) % 4] * rate
+        } else {
+            Vector3::zeros()
+        };
+        q *= UnitQuaternion::from_scaled_axis(w * DT);
+        d.gyro
+            .push(w + noise.vec(0.01) + Vector3::new(0.01, -0.02, 0.005));
+        d.acc
+            .push(q.inverse() * (world::up() * world::STANDARD_GRAVITY_M_S2) + noise.vec(0.05));
+        d.mag.push(q.inverse() * field + noise.vec(0.3));
+    }
+    d
+}
+
+fn bench(c: &mut Criterion) {
+    let d = data();
+    let n = d.gyro.len();
+    let mut group = c.benchmark_group("orientation per sample (1 kHz, mag at 6.7 Hz)");
+    group.throughput(Throughput::Elements(n as u64));
+    for (name, settings) in [
+        ("inkine 9-axis", Settings::default()),
+        ("inkine 6-axis", Settings::six_axis()),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut f = OrientationFilter::new(settings);
+                for k in 0..n {
+                    let mag = HeadingInput::Magnetometer(d.mag[k]);
+                    f.update(
+                        &d.gyro[k],
+                        Some(&d.acc[k]),
+                        (k % MAG_EVERY == 0).then_some(&mag),
+                        DT,
+                    );
+                }
+                black_box(f.orientation())
+            })
+        });
+    }
+    group.bench_function("vqf-rs 9-axis", |b| {
+        b.iter(|| {
+            let mut v = VQF::new(DT, None, Some(DT * MAG_EVERY as f64), None);
+            for k in 0..n {
+                let g = d.gyro[k];
+                let a = d.acc[k];
+                v.update_gyr([g.x, g.y, g.z]);
+                v.update_acc([a.x, a.y, a.z]);
+                if k % MAG_EVERY == 0 {
+                    let m = d.mag[k];
+                    v.update_mag([m.x, m.y, m.z]);
+                }
+            }
+            black_box(v.quat_9d().0)
+        })
+    });
+    group.bench_function("vqf-rs 6-axis", |b| {
+        b.iter(|| {
+            let mut v = VQF::new(DT, None, None, None);
+            for k in 0..n {
+                let g = d.gyro[k];
+                let a = d.acc[k];
+                v.update([g.x, g.y, g.z], [a.x, a.y, a.z], None);
+            }
+            black_box(v.quat_6d().0)
+        })
+    });
+    group.bench_function("thesis 4-state KF", |b| {
+        b.iter(|| {
+            let mut k4 = ThesisKalman::new(UnitQuaternion::identity(), 1e-2, 1e-4, 1e-3, DT);
+            for k in 0..n {
+                k4.predict(&d.gyro[k]);
+            }
+            black_box(k4.orientation())
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

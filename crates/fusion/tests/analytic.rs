@@ -71,9 +71,9 @@ fn run_filter(
         let heading = k
             .is_multiple_of(mag_every)
             .then(|| match settings.heading_source {
-                inkine_fusion::orientation::HeadingSource::Compass => {
-                    HeadingInput::Compass(cf.to_heading_pitch_roll(&run.truth[k]))
-                }
+                inkine_fusion::orientation::HeadingSource::Compass => HeadingInput::Compass(
+                    cf.to_orientation(&cf.to_heading_pitch_roll(&run.truth[k])),
+                ),
                 _ => HeadingInput::Magnetometer(run.mag[k]),
             });
         f.update(
@@ -280,10 +280,13 @@ fn bad_samples_do_not_panic_or_corrupt() {
         -1.0,
     );
     f.update(&Vector3::zeros(), None, None, f64::NAN);
-    f.update_heading(&HeadingInput::Compass(HeadingPitchRoll {
+    let nan = CompassFrame::default().to_orientation(&HeadingPitchRoll {
         heading_rad: f64::NAN,
         ..Default::default()
-    }));
+    });
+    let mut compass = OrientationFilter::new(Settings::compass());
+    compass.update_heading(&HeadingInput::Compass(nan));
+    assert_eq!(compass.counters().invalid_samples, 1);
     assert_eq!(f.orientation(), q);
     assert!(f.counters().invalid_samples >= 4);
 }

@@ -266,10 +266,8 @@ impl OrientationFilter {
                 self.flags.magnetic_disturbance = verdict == MagVerdict::Disturbed;
                 verdict == MagVerdict::Accept
             }
-            (HeadingSource::Compass, HeadingInput::Compass(hpr)) => {
-                let finite = [hpr.heading_rad, hpr.pitch_rad, hpr.roll_rad]
-                    .iter()
-                    .all(|v| v.is_finite());
+            (HeadingSource::Compass, HeadingInput::Compass(qc)) => {
+                let finite = qc.coords.iter().all(|v| v.is_finite());
                 if !finite {
                     self.counters.invalid_samples += 1;
                     return;

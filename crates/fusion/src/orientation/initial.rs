@@ -1,7 +1,7 @@
 //! Orientation from gravity and a heading reference at rest: the filter's first
 //! estimate and the initial orientation of a framed gesture.
 
-use inkine_frames::{CompassFrame, HeadingPitchRoll, Orientation, world};
+use inkine_frames::{CompassFrame, Orientation, world};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// What fixes the heading of an orientation at rest.
@@ -9,9 +9,10 @@ use nalgebra::{UnitQuaternion, Vector3};
 pub enum HeadingInput {
     /// The raw magnetic field in node axes (any unit).
     Magnetometer(Vector3<f64>),
-    /// The HMC6343's heading/pitch/roll (only its heading is used here: the tilt comes
-    /// from the node's own, better, accelerometer).
-    Compass(HeadingPitchRoll),
+    /// The node-to-world orientation an HMC6343 reading describes
+    /// ([`inkine_frames::CompassFrame::to_orientation`], or calib's stream). Only its
+    /// heading is used here: the tilt comes from the node's own, better, accelerometer.
+    Compass(Orientation),
 }
 
 /// The smallest world rotation taking the unit vector `from` onto `to`; the identity
@@ -51,10 +52,9 @@ pub fn heading_residual(
             }
             Some(m_h.cross(&north).dot(&up).atan2(m_h.dot(&north)))
         }
-        HeadingInput::Compass(hpr) => {
+        HeadingInput::Compass(qc) => {
             // Compare the azimuths of node forward (or node up, when forward is
             // vertical) under the compass orientation and under q.
-            let qc = compass_frame.to_orientation(hpr);
             let axis = if (qc * Vector3::z()).dot(&up).abs() < 0.9 {
                 Vector3::z()
             } else {
@@ -120,7 +120,7 @@ mod tests {
             let hpr = cf.to_heading_pitch_roll(&q);
             prop_assume!(hpr.pitch_rad.abs() < 1.5);
             let f_node = q.inverse() * (world::up() * 9.81);
-            let est = orientation_at_rest(&f_node, Some(&HeadingInput::Compass(hpr)), &cf).unwrap();
+            let est = orientation_at_rest(&f_node, Some(&HeadingInput::Compass(cf.to_orientation(&hpr))), &cf).unwrap();
             prop_assert!(angle_between(&est, &q) < 1e-7);
         }
 

@@ -12,6 +12,7 @@
 //! | `diagnostics.rs` | [`Flags`], [`Counters`] |
 //! | `thesis_kalman.rs` | [`ThesisKalman`]: the thesis' 4-state filter (4.3.1), re-derived and fixed |
 //! | `smoother.rs` | [`smooth`]: offline forward-backward smoothing over a gesture |
+//! | `stream.rs` | [`samples_from_stream`], [`filter_stream`], [`smooth_stream`]: the adapter to calib's [`inkine_calib::NodeStream`] |
 //!
 //! Inputs are SI (rad/s, m/s², any unit for the magnetic field), node axes; outputs
 //! are node-to-world orientations in the [`crate::frames`] convention.
@@ -25,6 +26,7 @@ mod magnetic;
 mod rest;
 mod settings;
 mod smoother;
+mod stream;
 mod thesis_kalman;
 
 pub use covariance::ErrorState;
@@ -36,6 +38,7 @@ pub use magnetic::{MagVerdict, MagneticReference};
 pub use rest::{RestDetector, RestWindow};
 pub use settings::{HeadingSource, Settings};
 pub use smoother::{Sample, smooth};
+pub use stream::{filter_stream, samples_from_stream, smooth_stream};
 pub use thesis_kalman::ThesisKalman;
 
 #[cfg(test)]
