@@ -75,6 +75,7 @@ pub(crate) fn held_state(
         mass_kg: h.mass_kg,
         position_world_m: b,
         a_world_m_s2: m.a_com_world_m_s2 + m.alpha_world_rad_s2.cross(&d) + w.cross(&w.cross(&d)),
+        inertia_world_kg_m2: super::newton_euler::world_inertia(&h.inertia_kg_m2, &m.orientation),
     })
 }
 

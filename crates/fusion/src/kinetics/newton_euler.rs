@@ -31,6 +31,8 @@ pub struct HeldState {
     pub position_world_m: Vector3<f64>,
     /// Acceleration, world, m/s².
     pub a_world_m_s2: Vector3<f64>,
+    /// Inertia about its centre, world axes, kg·m².
+    pub inertia_world_kg_m2: Matrix3<f64>,
 }
 
 /// World inertia tensor of a segment about its CoM at an orientation.
@@ -75,7 +77,11 @@ pub fn joint_loads(
         if let Some(h) = held.filter(|h| h.segment == i) {
             let f_h = (h.a_world_m_s2 - g) * h.mass_kg;
             force += f_h;
-            moment += (h.position_world_m - p).cross(&f_h);
+            // It turns with the segment that carries it.
+            moment += (h.position_world_m - p).cross(&f_h)
+                + h.inertia_world_kg_m2 * m.alpha_world_rad_s2
+                + m.omega_world_rad_s
+                    .cross(&(h.inertia_world_kg_m2 * m.omega_world_rad_s));
         }
         out[i] = JointLoad {
             force_world_n: force,

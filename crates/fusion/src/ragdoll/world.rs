@@ -38,6 +38,17 @@ pub struct EngineSettings {
     pub solver_iterations: usize,
     /// Warm-start the joint rows from the previous step.
     pub warmstart_joints: bool,
+    /// Factor on the segments' rotational inertia *inside the engine*. The kinetics
+    /// always use the skeleton's true inertia; the engine's only decides how the solver
+    /// splits a joint correction between rotation and translation. The gyro measures
+    /// rotation far better than the twice-integrated accelerometer measures
+    /// translation, so a factor above 1 lets the solver fix the joints mostly by moving
+    /// the segments rather than by turning them. Measured on the simulator's noise-free
+    /// pitch (free ragdoll, 4 iterations): factor 1 gives 1.75 % wrist-force error and
+    /// 7.5° on the hand, factor 100 gives 0.07 % and 0.31°, factor 1000 0.03 % and
+    /// 0.13° — but the larger the factor, the less the joints correct a drifting
+    /// orientation, so the default is 100.
+    pub solver_inertia_scale: f64,
 }
 
 impl Default for EngineSettings {
@@ -45,6 +56,7 @@ impl Default for EngineSettings {
         Self {
             solver_iterations: 4,
             warmstart_joints: false,
+            solver_inertia_scale: 100.0,
         }
     }
 }
@@ -234,10 +246,17 @@ impl SkeletonWorld {
         let mut bodies = Vec::with_capacity(skeleton.len());
         for (i, s) in skeleton.segments.iter().enumerate() {
             let pose = to_pose(&joints[i], &orientations[i]);
+            let scale = if settings.solver_inertia_scale.is_finite()
+                && settings.solver_inertia_scale > 0.0
+            {
+                settings.solver_inertia_scale
+            } else {
+                1.0
+            };
             bodies.push(world.bodies.insert(segment_body(
                 s.mass_kg,
                 &s.com_m,
-                &s.inertia_com_kg_m2,
+                &(s.inertia_com_kg_m2 * scale),
                 pose,
             )));
         }

@@ -163,6 +163,8 @@ pub struct HeldMass {
     pub mass_kg: f64,
     /// Position in the carrying segment's frame, m.
     pub position_m: Vector3<f64>,
+    /// Inertia about its own centre, segment axes, kg·m² (a ball: 2/5·m·r²·1).
+    pub inertia_kg_m2: Matrix3<f64>,
 }
 
 /// How the chain's root (the waist) is held.

@@ -1,0 +1,311 @@
+//! The ragdoll, the pose-reset ragdoll and the direct Newton–Euler path on the
+//! simulator's noise-free pitch (perfect calibration and placement, ideal orientations),
+//! against its exact truth.
+
+use inkine_frames::Orientation;
+use inkine_fusion::angles::{angle_series, wrap_pi};
+use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
+use inkine_fusion::kinetics::{FusionOutput, GestureInput, NodeStream};
+use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
+use inkine_fusion::skeleton::{
+    HeldMass, JointDofs, JointKind, JointLimits, JointModel, NodePlacement, RootMount, SegmentKind,
+    SegmentModel, Skeleton,
+};
+use inkine_sim::body::Segment;
+use inkine_sim::gesture::GestureKind;
+use inkine_sim::scenario::{Scenario, Session};
+use inkine_sim::sensor::{MotionSource, NodeId, SensorErrors};
+use inkine_sim::skeleton::{BALL_MASS_KG, BALL_RADIUS_M};
+use inkine_sim::truth::TruthSample;
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
+const DT: f64 = 1e-3;
+
+/// Segment coordinates → ISB coordinates (`v_isb = Q v_segment`).
+fn q_isb() -> Matrix3<f64> {
+    inkine_frames::world::isb_from_segment()
+        .to_rotation_matrix()
+        .into_inner()
+}
+
+fn node_of(segment: Segment) -> NodeId {
+    match segment {
+        Segment::Pelvis => NodeId::Waist,
+        Segment::Thorax => NodeId::Sternum,
+        Segment::UpperArm => NodeId::UpperArm,
+        Segment::Forearm => NodeId::Forearm,
+        Segment::Hand => NodeId::Hand,
+    }
+}
+
+fn kind_of(segment: Segment) -> SegmentKind {
+    match segment {
+        Segment::Pelvis => SegmentKind::Waist,
+        Segment::Thorax => SegmentKind::Chest,
+        Segment::UpperArm => SegmentKind::UpperArm,
+        Segment::Forearm => SegmentKind::Forearm,
+        Segment::Hand => SegmentKind::Hand,
+    }
+}
+
+fn orientation(m: &Matrix3<f64>) -> Orientation {
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*m))
+}
+
+/// The fusion skeleton with the simulated athlete's own parameters (the athlete's
+/// measured anthropometrics, in the fusion's segment frames), a free root (the pitcher
+/// strides) and the ball in the hand.
+fn skeleton_of(session: &Session) -> Skeleton {
+    let q = q_isb();
+    let model = &session.truth[0].model;
+    let body = &model.body;
+    let segments = Segment::ALL
+        .iter()
+        .map(|&seg| {
+            let p = body.segment(seg);
+            let placement = session.node(node_of(seg)).expect("node").placement;
+            let n2s = placement.node_to_segment.matrix();
+            SegmentModel {
+                kind: kind_of(seg),
+                length_m: p.length_m,
+                mass_kg: p.mass_kg,
+                com_m: q.transpose() * p.com_m,
+                inertia_com_kg_m2: q.transpose() * p.inertia_com_kg_m2 * q,
+                distal_joint_m: q.transpose() * p.distal_joint_m,
+                node: NodePlacement {
+                    position_m: q.transpose() * placement.position_m,
+                    segment_to_node: orientation(&(n2s.transpose() * q)),
+                },
+            }
+        })
+        .collect();
+    let flexion = JointDofs::Hinge {
+        axis_segment: -Vector3::x(),
+    };
+    let joint = |kind, dofs| JointModel {
+        kind,
+        dofs,
+        limits: JointLimits::none(),
+    };
+    let hand = body.segment(Segment::Hand);
+    let ball_i = 2.0 / 5.0 * BALL_MASS_KG * BALL_RADIUS_M * BALL_RADIUS_M;
+    Skeleton {
+        segments,
+        joints: vec![
+            joint(JointKind::WaistGround, JointDofs::Ball),
+            joint(JointKind::Trunk, JointDofs::Ball),
+            joint(JointKind::Shoulder, JointDofs::Ball),
+            joint(JointKind::Elbow, JointDofs::Ball),
+            joint(JointKind::Wrist, flexion),
+        ],
+        ground_pivot_world_m: Vector3::new(0.0, body.hip_height_m, 0.0),
+        gravity_world_m_s2: model.gravity_m_s2,
+        held: Some(HeldMass {
+            segment: 4,
+            mass_kg: BALL_MASS_KG,
+            position_m: q.transpose() * Vector3::new(BALL_RADIUS_M, -1.3 * hand.length_m, 0.0),
+            inertia_kg_m2: Matrix3::identity() * ball_i,
+        }),
+        root: RootMount::Free,
+    }
+}
+
+struct Case {
+    skeleton: Skeleton,
+    input: GestureInput,
+    truth: Vec<TruthSample>,
+}
+
+/// The noise-free pitch from `before_release_s` before ball release to `after_s` after,
+/// sampled at 1 kHz: ideal node outputs and orientations, and the truth.
+fn noise_free_pitch(before_release_s: f64, after_s: f64) -> Case {
+    let scenario = Scenario {
+        gestures: vec![GestureKind::Pitch],
+        errors: SensorErrors::none(),
+        lead_in_s: 1.0,
+        rest_s: 1.0,
+        ..Scenario::default()
+    };
+    let session = scenario.build();
+    let skeleton = skeleton_of(&session);
+    let gt = &session.truth[0];
+    let release = gt.instants().release_s.expect("a pitch releases the ball");
+    let t0 = release - before_release_s;
+    let n = ((before_release_s + after_s) / DT).round() as usize;
+    let mut nodes = vec![NodeStream::default(); 5];
+    let mut truth = Vec::with_capacity(n);
+    for k in 0..n {
+        let t = t0 + k as f64 * DT;
+        for (i, &seg) in Segment::ALL.iter().enumerate() {
+            let placement = session.node(node_of(seg)).expect("node").placement;
+            let kin = session.motion.node_kinematics(&placement, t);
+            nodes[i]
+                .specific_force_node_m_s2
+                .push(kin.specific_force_node_m_s2);
+            nodes[i].omega_node_rad_s.push(kin.omega_node_rad_s);
+            nodes[i].orientation.push(orientation(kin.rot.matrix()));
+        }
+        truth.push(gt.at(t));
+    }
+    let release_sample = (before_release_s / DT).round() as usize;
+    let input = GestureInput {
+        sample_period_s: DT,
+        nodes,
+        correction_samples: (0..n).step_by(150).collect(),
+        release_sample: Some(release_sample),
+    };
+    Case {
+        skeleton,
+        input,
+        truth,
+    }
+}
+
+fn v3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+/// Per joint (fusion order): (force RMS error, moment RMS error) in % of the true peak,
+/// and per segment the largest orientation error, degrees.
+struct Figures {
+    force_pct: Vec<f64>,
+    moment_pct: Vec<f64>,
+    force_peak_pct: Vec<f64>,
+    orientation_deg: Vec<f64>,
+    isb_rms_deg: [f64; 4],
+}
+
+fn figures(case: &Case, out: &FusionOutput, skip: usize) -> Figures {
+    let q = inkine_frames::world::isb_from_segment();
+    let n = out.len();
+    let mut force_pct = Vec::new();
+    let mut moment_pct = Vec::new();
+    let mut force_peak_pct = Vec::new();
+    for j in 0..5 {
+        let t = 4 - j; // truth joints run distal to proximal
+        let (mut ef, mut em, mut pf, mut pm, mut mf) = (0.0, 0.0, 0.0f64, 0.0f64, 0.0f64);
+        for k in skip..n {
+            let tj = &case.truth[k].joints[t];
+            let (f_t, m_t) = (v3(tj.force_world_n), v3(tj.moment_world_n_m));
+            ef += (out.joints[j].force_world_n[k] - f_t).norm_squared();
+            em += (out.joints[j].moment_world_n_m[k] - m_t).norm_squared();
+            pf = pf.max(f_t.norm());
+            pm = pm.max(m_t.norm());
+            mf = mf.max(out.joints[j].force_world_n[k].norm());
+        }
+        let count = (n - skip) as f64;
+        force_pct.push(100.0 * (ef / count).sqrt() / pf);
+        moment_pct.push(100.0 * (em / count).sqrt() / pm);
+        force_peak_pct.push(100.0 * (mf - pf).abs() / pf);
+    }
+    let orientation_deg = (0..5)
+        .map(|i| {
+            (skip..n)
+                .map(|k| {
+                    let w = case.truth[k].segments[i].quat_wxyz;
+                    let truth = inkine_frames::from_wxyz(w).expect("unit") * q;
+                    inkine_frames::angle_between(&out.segments[i].orientation[k], &truth)
+                        .to_degrees()
+                })
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    let angles = angle_series(
+        &case.skeleton,
+        out,
+        inkine_fusion::skeleton::Handedness::Right,
+    );
+    let mut isb = [0.0; 4];
+    for (a, truth) in angles.iter().zip(&case.truth).skip(skip) {
+        let t = &truth.angles;
+        let pairs = [
+            (a.trunk_zxy_rad, t.trunk_zxy_rad),
+            (a.shoulder_yxy_rad, t.shoulder_yxy_rad),
+            (a.elbow_zxy_rad, t.elbow_zxy_rad),
+            (a.wrist_zxy_rad, t.wrist_zxy_rad),
+        ];
+        for (s, (m, tr)) in pairs.iter().enumerate() {
+            isb[s] += (0..3).map(|c| wrap_pi(m[c] - tr[c]).powi(2)).sum::<f64>() / 3.0;
+        }
+    }
+    let isb_rms_deg = isb.map(|v| (v / (n - skip) as f64).sqrt().to_degrees());
+    Figures {
+        force_pct,
+        moment_pct,
+        force_peak_pct,
+        orientation_deg,
+        isb_rms_deg,
+    }
+}
+
+fn report(name: &str, f: &Figures) {
+    eprintln!(
+        "{name}: force RMS % [waist, trunk, shoulder, elbow, wrist] {:.3?}, moment RMS % {:.3?}, peak force % {:.3?}, orientation max ° {:.3?}, ISB RMS ° [trunk, shoulder, elbow, wrist] {:.3?}",
+        f.force_pct, f.moment_pct, f.force_peak_pct, f.orientation_deg, f.isb_rms_deg
+    );
+}
+
+#[test]
+fn direct_and_pose_reset_are_exact_on_noise_free_data() {
+    let case = noise_free_pitch(0.25, 0.05);
+    let direct =
+        fuse_direct(&case.skeleton, &case.input, &KineticsSettings::default()).expect("fuses");
+    let settings = RagdollSettings {
+        mode: RagdollMode::PoseReset,
+        ..RagdollSettings::default()
+    };
+    let mut ragdoll = Ragdoll::new(case.skeleton.clone(), settings, DT).expect("builds");
+    let reset = ragdoll.fuse(&case.input).expect("fuses");
+    // The first and last samples use one-sided differences for α.
+    for (name, out) in [("direct", &direct), ("pose reset", &reset)] {
+        let f = figures(&case, out, 1);
+        report(name, &f);
+        for j in 0..5 {
+            assert!(
+                f.force_pct[j] < 0.1,
+                "{name}: joint {j} force RMS {:.4} % of peak",
+                f.force_pct[j]
+            );
+            assert!(
+                f.moment_pct[j] < 0.1,
+                "{name}: joint {j} moment RMS {:.4} % of peak",
+                f.moment_pct[j]
+            );
+        }
+        for (i, e) in f.orientation_deg.iter().enumerate() {
+            assert!(*e < 0.1, "{name}: segment {i} orientation error {e:.4}°");
+        }
+        for (s, e) in f.isb_rms_deg.iter().enumerate() {
+            assert!(*e < 0.1, "{name}: ISB angle set {s} RMS error {e:.4}°");
+        }
+    }
+}
+
+#[test]
+fn free_ragdoll_follows_the_noise_free_pitch() {
+    let case = noise_free_pitch(0.25, 0.05);
+    let mut ragdoll =
+        Ragdoll::new(case.skeleton.clone(), RagdollSettings::default(), DT).expect("builds");
+    let out = ragdoll.fuse(&case.input).expect("fuses");
+    let f = figures(&case, &out, 1);
+    report("free ragdoll", &f);
+    for j in 2..5 {
+        assert!(
+            f.force_pct[j] < 1.5,
+            "joint {j} force RMS {:.3} % of peak",
+            f.force_pct[j]
+        );
+        assert!(
+            f.moment_pct[j] < 1.5,
+            "joint {j} moment RMS {:.3} % of peak",
+            f.moment_pct[j]
+        );
+    }
+    for i in 2..5 {
+        assert!(
+            f.orientation_deg[i] < 1.0,
+            "segment {i} orientation error {:.3}°",
+            f.orientation_deg[i]
+        );
+    }
+}
