@@ -67,7 +67,7 @@ fn decode(c: &mut Criterion) {
             let mut dec = LogDecoder::new(black_box(&image[..]));
             let mut sum = 0u64;
             while let Some(block) = dec.next_block().expect("in-memory read") {
-                for r in block.records {
+                for r in block.records() {
                     sum = sum.wrapping_add(r.time_ms);
                 }
             }

@@ -67,31 +67,21 @@ impl FieldPacker {
 pub(crate) struct BitReader<'a> {
     buf: &'a [u8],
     bit_pos: usize,
-    end_bit: usize,
 }
 
 impl<'a> BitReader<'a> {
     pub(crate) fn new(buf: &'a [u8]) -> Self {
-        Self {
-            buf,
-            bit_pos: 0,
-            end_bit: buf.len() * 8,
-        }
+        Self { buf, bit_pos: 0 }
     }
 
-    /// A reader of bits `start_bit..end_bit` of `buf`. Bytes past `end_bit`
-    /// may be read as part of a wide window (and ignored), which saves a
-    /// bounds fallback on all but the last records of a block.
-    pub(crate) fn window(buf: &'a [u8], start_bit: usize, end_bit: usize) -> Self {
+    /// A reader from bit `start_bit` of `buf`. A window may extend past the
+    /// field being read (into a block's CRC, say): the caller ignores those
+    /// bits, which saves a bounds fallback on all but the last records.
+    pub(crate) fn window(buf: &'a [u8], start_bit: usize) -> Self {
         Self {
             buf,
             bit_pos: start_bit,
-            end_bit: end_bit.min(buf.len() * 8),
         }
-    }
-
-    pub(crate) fn remaining(&self) -> usize {
-        self.end_bit.saturating_sub(self.bit_pos)
     }
 
     /// The next 128 bits from the current position, left-aligned. One wide
@@ -119,21 +109,6 @@ impl<'a> BitReader<'a> {
             bytes[..src.len()].copy_from_slice(src);
         }
         (be_u64(&bytes[..8]), be_u64(&bytes[8..]))
-    }
-
-    /// The next two bits (a record type), zero past the end.
-    #[inline]
-    pub(crate) fn peek2(&self) -> u8 {
-        let byte = self.bit_pos / 8;
-        let shift = self.bit_pos % 8;
-        let hi = u16::from(self.buf.get(byte).copied().unwrap_or(0));
-        let lo = u16::from(self.buf.get(byte + 1).copied().unwrap_or(0));
-        ((((hi << 8) | lo) << shift) >> 14) as u8 & 0b11
-    }
-
-    #[inline]
-    pub(crate) fn advance(&mut self, nbits: usize) {
-        self.bit_pos += nbits;
     }
 }
 
@@ -188,15 +163,11 @@ mod tests {
         p.push(0xDEAD_BEEF_CAFE, 48);
         let (bits, n) = p.finish();
         w.write_left_aligned(bits, n);
-        let mut r = BitReader::new(&buf);
-        let win = r.peek128();
+        let win = BitReader::new(&buf).peek128();
         assert_eq!(win.field(0, 3), 1);
         assert_eq!(win.field(3, 48), 0xDEAD_BEEF_CAFE);
-        r.advance(5);
-        let win = r.peek128();
+        let win = BitReader::window(&buf, 5).peek128();
         assert_eq!(win.field(0, 46), 0xDEAD_BEEF_CAFE & ((1 << 46) - 1));
-        r.advance(46);
-        assert_eq!(r.remaining(), 160 - 51);
         // fields that straddle the two words of the window
         let w = Window {
             hi: 0x0123_4567_89AB_CDEF,

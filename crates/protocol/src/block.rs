@@ -6,7 +6,7 @@
 //! records (no allocation, for both sides).
 
 use crate::bits::{BitReader, BitWriter};
-use crate::record::{MIN_RECORD_BITS, Record, RecordError};
+use crate::record::{MIN_RECORD_BITS, Meta, Record, RecordError, RecordKind};
 use core::fmt;
 
 /// Bytes in a block: one SD sector.
@@ -191,28 +191,101 @@ impl<'a> BlockBuilder<'a> {
     }
 }
 
-/// A checked block: its header and its records.
+/// A checked block: its header, a summary of its records, and the records.
 #[derive(Debug, Clone, Copy)]
 pub struct BlockView<'a> {
     /// The header.
     pub header: BlockHeader,
     sector: &'a [u8; BLOCK_LEN],
+    summary: BlockSummary,
+}
+
+/// What a checked block holds, found while its layout was checked.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct BlockSummary {
+    /// Records per [`crate::RecordKind`] code.
+    pub by_kind: [u16; 4],
+    /// Records the node reported lost in this block's [`crate::Meta::Loss`] records.
+    pub lost_on_node: u64,
+    /// Bit offset of the last record in the sector (0 if there is none).
+    last_record_bit: u16,
 }
 
 impl<'a> BlockView<'a> {
     /// The records in log order. Every record of a checked block decodes.
     pub fn records(&self) -> BlockRecords<'a> {
         BlockRecords {
-            reader: payload_reader(self.sector),
-            left: self.header.record_count,
+            sector: self.sector,
+            cursor: RecordCursor::new(self.header.record_count),
         }
+    }
+
+    /// Counts found while checking the layout.
+    pub fn summary(&self) -> &BlockSummary {
+        &self.summary
+    }
+
+    /// The whole 512-byte sector.
+    pub fn sector(&self) -> &'a [u8; BLOCK_LEN] {
+        self.sector
+    }
+
+    /// The first and the last record, without decoding those between.
+    pub fn first_and_last(&self) -> Option<(Record, Record)> {
+        if self.header.record_count == 0 {
+            return None;
+        }
+        let first = Record::read(payload_reader(self.sector).peek128());
+        let last = BitReader::window(self.sector, usize::from(self.summary.last_record_bit));
+        Some((first, Record::read(last.peek128())))
+    }
+}
+
+/// A position in a checked block's records, independent of where the sector
+/// lives, so an iterator can own its sector or borrow it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RecordCursor {
+    bit_pos: usize,
+    left: u16,
+}
+
+impl RecordCursor {
+    pub(crate) const fn new(record_count: u16) -> Self {
+        Self {
+            bit_pos: HEADER_LEN * 8,
+            left: record_count,
+        }
+    }
+
+    pub(crate) const fn exhausted() -> Self {
+        Self {
+            bit_pos: HEADER_LEN * 8,
+            left: 0,
+        }
+    }
+
+    /// The next record of `sector`, which must be the checked block this
+    /// cursor was made for.
+    #[inline]
+    pub(crate) fn next(&mut self, sector: &[u8; BLOCK_LEN]) -> Option<Record> {
+        if self.left == 0 {
+            return None;
+        }
+        self.left -= 1;
+        let record = Record::read(BitReader::window(sector, self.bit_pos).peek128());
+        self.bit_pos += record.bit_len();
+        Some(record)
+    }
+
+    pub(crate) fn left(&self) -> usize {
+        usize::from(self.left)
     }
 }
 
 /// Iterator over the records of a [`BlockView`].
 pub struct BlockRecords<'a> {
-    reader: BitReader<'a>,
-    left: u16,
+    sector: &'a [u8; BLOCK_LEN],
+    cursor: RecordCursor,
 }
 
 impl Iterator for BlockRecords<'_> {
@@ -220,24 +293,18 @@ impl Iterator for BlockRecords<'_> {
 
     #[inline]
     fn next(&mut self) -> Option<Record> {
-        if self.left == 0 {
-            return None;
-        }
-        self.left -= 1;
-        let record = Record::read(self.reader.peek128());
-        self.reader.advance(record.bit_len());
-        Some(record)
+        self.cursor.next(self.sector)
     }
 
     fn size_hint(&self) -> (usize, Option<usize>) {
-        (usize::from(self.left), Some(usize::from(self.left)))
+        (self.cursor.left(), Some(self.cursor.left()))
     }
 }
 
 impl ExactSizeIterator for BlockRecords<'_> {}
 
 fn payload_reader(sector: &[u8; BLOCK_LEN]) -> BitReader<'_> {
-    BitReader::window(sector, HEADER_LEN * 8, (HEADER_LEN + PAYLOAD_LEN) * 8)
+    BitReader::window(sector, HEADER_LEN * 8)
 }
 
 /// Whether a sector is erased (all 0x00 or all 0xFF).
@@ -265,16 +332,43 @@ pub fn parse_block(sector: &[u8; BLOCK_LEN]) -> Result<BlockView<'_>, BlockError
     if header.version != FORMAT_VERSION {
         return Err(BlockError::UnsupportedVersion(header.version));
     }
-    // Walk the type fields once so the iterator can never run off the payload.
-    let mut reader = payload_reader(sector);
+    // Walk the type fields once so the iterator can never run off the
+    // payload, counting what the account needs on the way.
+    const LEN: [usize; 4] = [
+        RecordKind::High.bit_len(),
+        RecordKind::Low.bit_len(),
+        RecordKind::Compass.bit_len(),
+        RecordKind::Meta.bit_len(),
+    ];
+    let end_bit = (HEADER_LEN + PAYLOAD_LEN) * 8;
+    let mut bit = HEADER_LEN * 8;
+    let mut summary = BlockSummary::default();
     for _ in 0..header.record_count {
-        let kind = crate::record::RecordKind::from_code(reader.peek2());
-        if kind.bit_len() > reader.remaining() {
+        // two bytes always exist: the CRC follows the payload
+        let byte = bit / 8;
+        let pair = u16::from_be_bytes([sector[byte], sector[byte + 1]]);
+        let code = usize::from((pair << (bit % 8)) >> 14);
+        let len = LEN[code];
+        if bit + len > end_bit {
             return Err(BlockError::BadLayout);
         }
-        reader.advance(kind.bit_len());
+        summary.by_kind[code] += 1;
+        if code == RecordKind::Meta as usize {
+            let record = Record::read(BitReader::window(sector, bit).peek128());
+            if let Record::Meta(m) = record
+                && let Meta::Loss { count, .. } = m.meta
+            {
+                summary.lost_on_node += u64::from(count);
+            }
+        }
+        summary.last_record_bit = bit as u16;
+        bit += len;
     }
-    Ok(BlockView { header, sector })
+    Ok(BlockView {
+        header,
+        sector,
+        summary,
+    })
 }
 
 #[cfg(test)]

@@ -6,8 +6,10 @@
 //! problem, scans forward for the next magic (at any byte offset, so images
 //! with inserted or missing bytes resynchronise too) and carries on.
 
-use crate::block::{BLOCK_LEN, BlockError, BlockHeader, BlockView, MAGIC, is_blank, parse_block};
-use crate::record::{Meta, Record, RecordKind};
+use crate::block::{
+    BLOCK_LEN, BlockError, BlockHeader, BlockSummary, MAGIC, RecordCursor, is_blank, parse_block,
+};
+use crate::record::{Record, RecordKind};
 use crate::time::unwrap_near;
 use std::collections::BTreeMap;
 use std::io::{self, Read};
@@ -238,21 +240,83 @@ pub struct LogDecoder<R> {
     nodes: BTreeMap<u8, NodeState>,
     account: LogAccount,
     pending_blank: Vec<u64>,
-    current: Vec<TimedRecord>,
-    current_header: Option<BlockHeader>,
+    current: Option<CurrentBlock>,
     finished: bool,
 }
 
-/// One delivered block.
-#[derive(Debug, Clone, Copy)]
-pub struct DecodedBlock<'a> {
-    /// Its header.
-    pub header: BlockHeader,
-    /// Byte offset in the image.
-    pub offset: u64,
-    /// Its records, with unwrapped time.
-    pub records: &'a [TimedRecord],
+/// The last delivered block, copied out of the read buffer so that it stays
+/// valid while the buffer refills.
+struct CurrentBlock {
+    header: BlockHeader,
+    offset: u64,
+    anchor_ms: u64,
+    sector: [u8; BLOCK_LEN],
 }
+
+impl CurrentBlock {
+    #[inline]
+    fn timed(&self, record: Record) -> TimedRecord {
+        TimedRecord {
+            node: self.header.node_id,
+            time_ms: unwrap_near(self.anchor_ms, u64::from(record.timestamp_ms()), 16),
+            record,
+        }
+    }
+}
+
+/// One delivered block; its records decode as they are iterated.
+#[derive(Clone, Copy)]
+pub struct DecodedBlock<'a> {
+    block: &'a CurrentBlock,
+}
+
+impl<'a> DecodedBlock<'a> {
+    /// Its header.
+    pub fn header(&self) -> &'a BlockHeader {
+        &self.block.header
+    }
+
+    /// Byte offset in the image.
+    pub fn offset(&self) -> u64 {
+        self.block.offset
+    }
+
+    /// The node's full time (ms) when the block was opened, unwrapped.
+    pub fn anchor_ms(&self) -> u64 {
+        self.block.anchor_ms
+    }
+
+    /// Its records, with unwrapped node time.
+    pub fn records(&self) -> impl ExactSizeIterator<Item = TimedRecord> + 'a {
+        let block = self.block;
+        BlockRecordsOf {
+            sector: &block.sector,
+            cursor: RecordCursor::new(block.header.record_count),
+        }
+        .map(move |r| block.timed(r))
+    }
+}
+
+/// The records of a sector the decoder holds.
+struct BlockRecordsOf<'a> {
+    sector: &'a [u8; BLOCK_LEN],
+    cursor: RecordCursor,
+}
+
+impl Iterator for BlockRecordsOf<'_> {
+    type Item = Record;
+
+    #[inline]
+    fn next(&mut self) -> Option<Record> {
+        self.cursor.next(self.sector)
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        (self.cursor.left(), Some(self.cursor.left()))
+    }
+}
+
+impl ExactSizeIterator for BlockRecordsOf<'_> {}
 
 impl<R: Read> LogDecoder<R> {
     /// A decoder over any reader; wrap files in nothing, it reads in large chunks.
@@ -267,8 +331,7 @@ impl<R: Read> LogDecoder<R> {
             nodes: BTreeMap::new(),
             account: LogAccount::default(),
             pending_blank: Vec::new(),
-            current: Vec::with_capacity(crate::block::MAX_RECORDS_PER_BLOCK),
-            current_header: None,
+            current: None,
             finished: false,
         }
     }
@@ -286,10 +349,10 @@ impl<R: Read> LogDecoder<R> {
 
     /// An iterator over all records; I/O errors end it with an `Err`.
     pub fn records(&mut self) -> Records<'_, R> {
-        let index = self.current.len();
+        // records of a block already handed out by next_block are not repeated
         Records {
             decoder: self,
-            index,
+            cursor: RecordCursor::exhausted(),
         }
     }
 
@@ -298,12 +361,7 @@ impl<R: Read> LogDecoder<R> {
         if !self.advance()? {
             return Ok(None);
         }
-        let header = self.current_header.expect("advance sets the header");
-        Ok(Some(DecodedBlock {
-            header,
-            offset: self.offset - BLOCK_LEN as u64,
-            records: &self.current,
-        }))
+        Ok(self.current.as_ref().map(|block| DecodedBlock { block }))
     }
 
     fn consume(&mut self, n: usize) {
@@ -460,7 +518,17 @@ impl<R: Read> LogDecoder<R> {
                         state.max_sequence = Some(header.sequence);
                         state.last_anchor_ms = Some(anchor);
                     }
-                    let tally = decode_into(&view, anchor, &mut self.current);
+                    let summary = *view.summary();
+                    let span = view.first_and_last().map(|(first, last)| {
+                        let t = |r: Record| unwrap_near(anchor, u64::from(r.timestamp_ms()), 16);
+                        (t(first), t(last))
+                    });
+                    let block = CurrentBlock {
+                        header,
+                        offset: self.offset,
+                        anchor_ms: anchor,
+                        sector: *sector,
+                    };
                     self.flush_blanks();
                     if late {
                         self.add_issue(BlockIssue {
@@ -472,10 +540,10 @@ impl<R: Read> LogDecoder<R> {
                         });
                     }
                     let acc = self.account.nodes.entry(header.node_id).or_default();
-                    tally.add_to(acc, header.sequence);
+                    add_block(acc, &summary, header.sequence, span);
                     self.account.blocks_read += 1;
-                    self.account.records_decoded += self.current.len() as u64;
-                    self.current_header = Some(header);
+                    self.account.records_decoded += u64::from(header.record_count);
+                    self.current = Some(block);
                     self.consume(BLOCK_LEN);
                     return Ok(true);
                 }
@@ -500,64 +568,30 @@ impl<R: Read> LogDecoder<R> {
     }
 }
 
-/// What one block added to its node's account.
-struct BlockTally {
-    by_kind: [u64; 4],
-    lost_on_node: u64,
-    time_range_ms: Option<(u64, u64)>,
-}
-
-impl BlockTally {
-    fn add_to(&self, acc: &mut NodeAccount, sequence: u32) {
-        acc.blocks += 1;
-        for (a, b) in acc.records_by_kind.iter_mut().zip(self.by_kind) {
-            *a += b;
-        }
-        acc.records_lost_on_node += self.lost_on_node;
-        acc.first_sequence = Some(acc.first_sequence.map_or(sequence, |s| s.min(sequence)));
-        acc.last_sequence = Some(acc.last_sequence.map_or(sequence, |s| s.max(sequence)));
-        if let Some((lo, hi)) = self.time_range_ms {
-            acc.first_time_ms = Some(acc.first_time_ms.map_or(lo, |t| t.min(lo)));
-            acc.last_time_ms = Some(acc.last_time_ms.map_or(hi, |t| t.max(hi)));
-        }
+/// Adds one delivered block to its node's account.
+fn add_block(
+    acc: &mut NodeAccount,
+    summary: &BlockSummary,
+    sequence: u32,
+    span: Option<(u64, u64)>,
+) {
+    acc.blocks += 1;
+    for (a, b) in acc.records_by_kind.iter_mut().zip(summary.by_kind) {
+        *a += u64::from(b);
     }
-}
-
-/// Decodes a checked block's records with absolute node time into `out`
-/// (cleared first): the hot loop of the decoder.
-fn decode_into(view: &BlockView<'_>, anchor_ms: u64, out: &mut Vec<TimedRecord>) -> BlockTally {
-    out.clear();
-    let node = view.header.node_id;
-    let mut by_kind = [0u64; 4];
-    let mut lost_on_node = 0u64;
-    let (mut lo, mut hi) = (u64::MAX, 0u64);
-    for record in view.records() {
-        by_kind[record.kind() as usize] += 1;
-        if let Record::Meta(m) = &record
-            && let Meta::Loss { count, .. } = m.meta
-        {
-            lost_on_node += u64::from(count);
-        }
-        let time_ms = unwrap_near(anchor_ms, u64::from(record.timestamp_ms()), 16);
-        lo = lo.min(time_ms);
-        hi = hi.max(time_ms);
-        out.push(TimedRecord {
-            node,
-            time_ms,
-            record,
-        });
-    }
-    BlockTally {
-        by_kind,
-        lost_on_node,
-        time_range_ms: (!out.is_empty()).then_some((lo, hi)),
+    acc.records_lost_on_node += summary.lost_on_node;
+    acc.first_sequence = Some(acc.first_sequence.map_or(sequence, |s| s.min(sequence)));
+    acc.last_sequence = Some(acc.last_sequence.map_or(sequence, |s| s.max(sequence)));
+    if let Some((first, last)) = span {
+        acc.first_time_ms = Some(acc.first_time_ms.map_or(first, |t| t.min(first)));
+        acc.last_time_ms = Some(acc.last_time_ms.map_or(last, |t| t.max(last)));
     }
 }
 
 /// Iterator over every record of an image; see [`LogDecoder::records`].
 pub struct Records<'a, R> {
     decoder: &'a mut LogDecoder<R>,
-    index: usize,
+    cursor: RecordCursor,
 }
 
 impl<R: Read> Iterator for Records<'_, R> {
@@ -565,17 +599,23 @@ impl<R: Read> Iterator for Records<'_, R> {
 
     fn next(&mut self) -> Option<Self::Item> {
         loop {
-            if let Some(r) = self.decoder.current.get(self.index) {
-                self.index += 1;
-                return Some(Ok(*r));
+            if let Some(block) = &self.decoder.current
+                && let Some(r) = self.cursor.next(&block.sector)
+            {
+                return Some(Ok(block.timed(r)));
             }
             if self.decoder.finished {
                 return None;
             }
-            self.index = 0;
-            self.decoder.current.clear();
             match self.decoder.advance() {
-                Ok(true) => {}
+                Ok(true) => {
+                    let count = self
+                        .decoder
+                        .current
+                        .as_ref()
+                        .map_or(0, |b| b.header.record_count);
+                    self.cursor = RecordCursor::new(count);
+                }
                 Ok(false) => return None,
                 Err(e) => {
                     self.decoder.finished = true;
@@ -591,7 +631,7 @@ pub fn decode_all<R: Read>(reader: R) -> io::Result<(Vec<TimedRecord>, LogAccoun
     let mut dec = LogDecoder::new(reader);
     let mut out = Vec::new();
     while let Some(block) = dec.next_block()? {
-        out.extend_from_slice(block.records);
+        out.extend(block.records());
     }
     Ok((out, dec.finish()?))
 }

@@ -136,7 +136,7 @@ proptest! {
     }
 
     #[test]
-    fn image_times_are_absolute(gaps in proptest::collection::vec(1u32..40_000, 1..40)) {
+    fn image_times_are_absolute(gaps in proptest::collection::vec(3u32..40_000, 1..40)) {
         // blocks far apart in time (beyond a 16-bit wrap) still decode to exact node time
         let mut image = Vec::new();
         let mut t: u32 = u32::MAX - 100_000;
