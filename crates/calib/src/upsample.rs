@@ -13,9 +13,11 @@
 //! the thesis said would be better. Measured on the simulator's true
 //! signal (`tests/sim_upsample.rs`), the cubic is the default. Neither
 //! interpolates across a gap longer than [`UpsampleSettings::max_gap_ms`];
-//! the cubic falls back to linear where its outer neighbours are missing
-//! or clipped (a clipped sample is not the signal, and a curve through it
-//! would bend the values beside it).
+//! the cubic falls back to linear where its outer neighbours are missing.
+//! A value is flagged clipped when any of its four neighbours is: the
+//! signal is then leaving the low range around it, and can do so between
+//! two in-range samples (measured on a pitch: 24 m/s² missed in 3 ms), so
+//! the merge hands over to the high range.
 
 use serde::{Deserialize, Serialize};
 
@@ -64,7 +66,7 @@ pub struct AxisSample {
 pub struct Interpolated {
     /// The value.
     pub value: f64,
-    /// Whether a neighbouring sample it was computed from was clipped.
+    /// Whether any of its (up to four) neighbouring samples was clipped.
     pub clipped: bool,
 }
 
@@ -82,7 +84,7 @@ fn lerp(a: &AxisSample, b: &AxisSample, t: f64) -> f64 {
 }
 
 #[inline]
-fn lagrange4(p: &[AxisSample], t: f64) -> f64 {
+fn lagrange4(p: &[AxisSample; 4], t: f64) -> f64 {
     let mut sum = 0.0;
     for k in 0..4 {
         let mut w = 1.0;
@@ -139,24 +141,22 @@ impl<'a> Resampler<'a> {
         if b.time_ms - a.time_ms > max_gap {
             return None;
         }
-        if self.settings.method == Interpolation::Cubic
-            && j >= 1
-            && j + 2 < n
-            && a.time_ms - s[j - 1].time_ms <= max_gap
-            && s[j + 2].time_ms - b.time_ms <= max_gap
-            && !s[j - 1].clipped
-            && !s[j + 2].clipped
-        {
-            let p = &s[j - 1..j + 3];
-            return Some(Interpolated {
-                value: lagrange4(p, t_ms),
-                clipped: a.clipped || b.clipped,
-            });
-        }
-        Some(Interpolated {
-            value: lerp(a, b, t_ms),
-            clipped: a.clipped || b.clipped,
-        })
+        let before = (j >= 1 && a.time_ms - s[j - 1].time_ms <= max_gap).then(|| &s[j - 1]);
+        let after = (j + 2 < n && s[j + 2].time_ms - b.time_ms <= max_gap).then(|| &s[j + 2]);
+        // A clipped neighbour on either side means the signal is leaving
+        // the range around this interval: the value is flagged, so the merge
+        // takes the high range, which saw what happened between the samples.
+        let clipped = a.clipped
+            || b.clipped
+            || before.is_some_and(|p| p.clipped)
+            || after.is_some_and(|p| p.clipped);
+        let value = match (self.settings.method, before, after) {
+            (Interpolation::Cubic, Some(p), Some(q)) if !clipped => {
+                lagrange4(&[*p, *a, *b, *q], t_ms)
+            }
+            _ => lerp(a, b, t_ms),
+        };
+        Some(Interpolated { value, clipped })
     }
 }
 
@@ -246,18 +246,18 @@ mod tests {
     }
 
     #[test]
-    fn clipping_propagates_and_stays_out_of_the_cubic() {
-        let mut s = series(|t| t, 0, 10);
-        s[4].clipped = true;
-        s[4].value = 0.0;
-        let t = s[4].time_ms + 1.0;
-        let v = resample(&s, &[t], cubic())[0].unwrap();
-        assert!(v.clipped);
-        // Next interval: the clipped sample is an outer neighbour only, so
-        // the value falls back to the clean linear one.
-        let t = s[5].time_ms + 1.0;
-        let v = resample(&s, &[t], cubic())[0].unwrap();
-        assert!(!v.clipped);
-        assert!((v.value - t).abs() < 1e-12);
+    fn clipping_flags_the_neighbouring_intervals() {
+        let mut s = series(|t| t, 0, 12);
+        s[5].clipped = true;
+        let flagged = |t: f64| resample(&s, &[t], cubic())[0].unwrap().clipped;
+        // Intervals 3–4 and 6–7 have the clipped sample as an outer
+        // neighbour, 4–5 and 5–6 as an end; 2–3 and 7–8 are clear.
+        for k in 3..7 {
+            assert!(flagged(s[k].time_ms + 1.0), "interval {k}");
+        }
+        assert!(!flagged(s[2].time_ms + 1.0));
+        assert!(!flagged(s[7].time_ms + 1.0));
+        // On a sample instant only the sample itself counts.
+        assert!(!flagged(s[4].time_ms));
     }
 }
