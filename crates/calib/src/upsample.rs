@@ -252,8 +252,8 @@ mod tests {
         let flagged = |t: f64| resample(&s, &[t], cubic())[0].unwrap().clipped;
         // Intervals 3–4 and 6–7 have the clipped sample as an outer
         // neighbour, 4–5 and 5–6 as an end; 2–3 and 7–8 are clear.
-        for k in 3..7 {
-            assert!(flagged(s[k].time_ms + 1.0), "interval {k}");
+        for x in &s[3..7] {
+            assert!(flagged(x.time_ms + 1.0), "interval from {}", x.time_ms);
         }
         assert!(!flagged(s[2].time_ms + 1.0));
         assert!(!flagged(s[7].time_ms + 1.0));
