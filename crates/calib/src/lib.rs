@@ -14,6 +14,40 @@
 //! | [`assemble`] | records + calibration → [`NodeStream`] |
 //! | [`recording`] | one sensor channel's counts out of decoded records, for the procedures |
 //!
+//! # Using it
+//!
+//! Fusion takes a [`NodeStream`] per node; the store persists
+//! [`NodeCalibration`]s (serde) in a [`CalibrationSet`]:
+//!
+//! ```
+//! use inkine_calib::{CalibrationSet, NodeCalibration, StreamSettings, assemble_all};
+//! use inkine_protocol::{ImuRecord, Record, TimedRecord};
+//!
+//! let mut set = CalibrationSet::default();
+//! set.insert(NodeCalibration::nominal(1, 1)); // or fitted, or read back from the store
+//! let records: Vec<TimedRecord> = (0..30)
+//!     .map(|t| TimedRecord {
+//!         node: 1,
+//!         time_ms: t,
+//!         record: Record::High(ImuRecord { gyro: [512; 3], acc: [512; 3], timestamp_ms: t as u16 }),
+//!     })
+//!     .collect();
+//! for (node, stream) in assemble_all(&records, &set, &StreamSettings::default()) {
+//!     let stream = stream?; // a node without a calibration is an error, the others go on
+//!     for s in &stream.samples {
+//!         // s.time_ms, s.specific_force_m_s2, s.angular_rate_rad_s (node frame, SI),
+//!         // s.compass_orientation (Some at compass instants), s.flags (range, saturation)
+//!         let _ = (node, s);
+//!     }
+//! }
+//! # Ok::<(), inkine_calib::StreamError>(())
+//! ```
+//!
+//! A calibration session is a set of procedure calls over the counts of
+//! its runs ([`recording::channel_counts`] picks them out of decoded
+//! records), each returning a fit whose channel goes into the model:
+//! `cal.low_gyro.axes[0] = fit_gyro_rate(..)?.channel`.
+//!
 //! The count convention, shared with the simulator:
 //! `counts = offset_counts + slope_counts_per_si × value_si`, rounded and
 //! clamped to 0..=1023, `value_si` along the channel's axis in the node
