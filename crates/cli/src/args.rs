@@ -49,6 +49,23 @@ pub enum Command {
     /// stored. Files are decoded in parallel; if any file cannot be read,
     /// nothing is imported.
     Import(ImportArgs),
+    /// Simulate a session with the virtual athlete.
+    ///
+    /// Writes into a folder what a real session leaves: one SD log image
+    /// per node (node1-hand.img ... node5-waist.img), with the base
+    /// station's gesture markers, beacons and the thesis' sensor errors;
+    /// the scenario as JSON; and the exact ground truth of every gesture at
+    /// 1 kHz as CSV (segment orientations, joint angles, forces, moments).
+    Sim(SimArgs),
+    /// Calibrate a session's gestures: raw counts to SI units.
+    ///
+    /// For every gesture and node, the stored raw samples go through the
+    /// node's stored calibration (see `node calibrate`): high and low
+    /// ranges merged symmetrically, the low range upsampled to 1 kHz, into
+    /// CALIB_GESTURE_DATA (with per-axis range and saturation flags); the
+    /// low-range records alone into CALIB_LOW_GESTURE_DATA. Running it again
+    /// replaces the earlier result.
+    Calibrate(CalibrateArgs),
 }
 
 /// `inkine player ...`
@@ -215,6 +232,38 @@ pub enum NodeCommand {
     Add(NodeAdd),
     /// List nodes and whether they are calibrated.
     List(JsonFlag),
+    /// Store a node's calibration model (NODE_DATA, NODE_OFFSET_DATA).
+    ///
+    /// The model is an inkine-calib `NodeCalibration` as JSON: per sensor
+    /// (high/low accelerometer and gyroscope) and axis the slope in counts
+    /// per SI unit, the offset in counts and its sigma, the magnetometer
+    /// scale and offset, and the node-to-segment mounting. `inkine sim`
+    /// writes one per simulated node.
+    Calibrate(NodeCalibrateArgs),
+}
+
+/// `inkine node calibrate`
+#[derive(Debug, Args)]
+pub struct NodeCalibrateArgs {
+    /// The node id.
+    pub id: u8,
+    /// The calibration model (JSON).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Store it for this hardware revision instead of the model's.
+    #[arg(long)]
+    pub hw_rev: Option<u32>,
+}
+
+/// `inkine calibrate`
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// The session whose gestures to calibrate.
+    #[arg(long)]
+    pub session: i64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `inkine node add`
@@ -271,8 +320,40 @@ pub struct ImportArgs {
     #[arg(long, default_value_t = 0.5)]
     pub pre_roll_s: f64,
     /// Longest gesture window after its marker, s.
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 5.0)]
     pub max_len_s: f64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `inkine sim`
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// Folder to write into (created if needed).
+    #[arg(long, default_value = "sim")]
+    pub out: PathBuf,
+    /// Number of gestures.
+    #[arg(long, default_value_t = 10)]
+    pub gestures: usize,
+    /// pitch, swing or arm-roll.
+    #[arg(long, default_value = "pitch")]
+    pub kind: String,
+    /// Body mass, kg.
+    #[arg(long, default_value_t = 90.0)]
+    pub mass_kg: f64,
+    /// Height, m.
+    #[arg(long, default_value_t = 1.85)]
+    pub height_m: f64,
+    /// A left-handed athlete (the mirror image).
+    #[arg(long)]
+    pub left_handed: bool,
+    /// Seed: the same seed gives the same session, byte for byte.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Skip the ground-truth CSV files.
+    #[arg(long)]
+    pub no_truth: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,

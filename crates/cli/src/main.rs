@@ -6,10 +6,12 @@
 //! write the store makes is a transaction.
 
 mod args;
+mod calibrate;
 mod import;
 mod inspect;
 mod output;
 mod people;
+mod simulate;
 
 use args::{Cli, Command};
 use clap::Parser;
@@ -52,5 +54,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Node(c) => people::node(&db, c),
         Command::Log(args::LogCommand::Inspect(a)) => inspect::run(&a),
         Command::Import(a) => import::run(&db, &a),
+        Command::Sim(a) => simulate::run(&a),
+        Command::Calibrate(a) => calibrate::run(&db, &a),
     }
 }

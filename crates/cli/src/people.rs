@@ -292,6 +292,7 @@ pub fn node(db: &Path, cmd: NodeCommand) -> anyhow::Result<()> {
                 .collect();
             table(&["id", "hw_rev", "calibrated", "notes"], &rows);
         }
+        NodeCommand::Calibrate(a) => return crate::calibrate::node(db, &a),
     }
     Ok(())
 }

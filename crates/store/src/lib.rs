@@ -12,6 +12,7 @@
 //! never block the importer and a killed import leaves the database as it
 //! was before that file.
 
+pub mod calibrated;
 pub mod error;
 pub mod framing;
 pub mod import;
@@ -22,6 +23,7 @@ pub mod samples;
 pub mod schema;
 mod sessions;
 
+pub use calibrated::{CalibSample, CalibTable};
 pub use error::{Result, StoreError};
 pub use framing::FramingParams;
 pub use import::{ImportOutcome, ImportSummary, PreparedLog, prepare_log, prepare_log_bytes};

@@ -124,14 +124,14 @@ impl Recording {
     }
 
     /// Records of each sample kind within the default framing windows
-    /// (0.5 s before each marker, up to 3 s after, closed 0.5 s before the
+    /// (0.5 s before each marker, up to 5 s after, closed 0.5 s before the
     /// next marker): (high, low, compass).
     pub fn expected_framed(&self) -> (u64, u64, u64) {
         let mut markers = self.markers.clone();
         markers.sort();
         let mut windows = Vec::new();
         for (i, &(m, _)) in markers.iter().enumerate() {
-            let mut end = m + 3000;
+            let mut end = m + 5000;
             if let Some(&(next, _)) = markers.get(i + 1) {
                 end = end.min(next.saturating_sub(500).max(m));
             }

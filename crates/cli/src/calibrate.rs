@@ -1,0 +1,257 @@
+//! `inkine node calibrate` and `inkine calibrate`: storing a node's
+//! calibration model, and turning a session's raw gesture samples into
+//! calibrated SI samples with it.
+
+use crate::args::{CalibrateArgs, NodeCalibrateArgs};
+use crate::output::{json, progress};
+use crate::people::open;
+use anyhow::Context;
+use inkine_calib::{NodeCalibration, RangeSource, StreamSettings, assemble_node_stream};
+use inkine_protocol::{CompassRecord, ImuRecord, Meta, MetaRecord, Record, TimedRecord};
+use inkine_store::{CalibSample, ChannelCalibration, GestureId, ImuRange, SessionId, Store};
+use serde::Serialize;
+
+fn store_sensor(s: inkine_calib::Sensor) -> inkine_store::Sensor {
+    match s {
+        inkine_calib::Sensor::HighAcc => inkine_store::Sensor::AccHigh,
+        inkine_calib::Sensor::LowAcc => inkine_store::Sensor::AccLow,
+        inkine_calib::Sensor::HighGyro => inkine_store::Sensor::GyroHigh,
+        inkine_calib::Sensor::LowGyro => inkine_store::Sensor::GyroLow,
+    }
+}
+
+/// The NODE_OFFSET_DATA rows of a model.
+pub fn channels(cal: &NodeCalibration) -> Vec<ChannelCalibration> {
+    let mut out = Vec::new();
+    for sensor in [
+        inkine_calib::Sensor::HighAcc,
+        inkine_calib::Sensor::LowAcc,
+        inkine_calib::Sensor::HighGyro,
+        inkine_calib::Sensor::LowGyro,
+    ] {
+        for (axis, c) in cal.sensor(sensor).axes.iter().enumerate() {
+            out.push(ChannelCalibration {
+                sensor: store_sensor(sensor),
+                axis: axis as u8,
+                slope_counts_per_si: c.slope_counts_per_si,
+                offset_counts: c.offset_counts,
+                offset_sigma_counts: c.offset_sigma_counts,
+            });
+        }
+    }
+    out
+}
+
+/// Stores `cal` as its node's calibration (the node is registered if new).
+pub fn store_model(store: &mut Store, cal: &NodeCalibration) -> anyhow::Result<()> {
+    cal.check()
+        .with_context(|| format!("calibration of node {}", cal.node))?;
+    if !store.nodes()?.iter().any(|n| n.id == cal.node) {
+        store.upsert_node(cal.node, cal.hardware_revision, "")?;
+    }
+    store.set_node_calibration(cal.node, &channels(cal), cal)?;
+    Ok(())
+}
+
+/// `inkine node calibrate ID --model FILE`
+pub fn node(db: &std::path::Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
+    let name = a.model.display().to_string();
+    let text = std::fs::read_to_string(&a.model).with_context(|| name.clone())?;
+    let mut cal: NodeCalibration =
+        serde_json::from_str(&text).with_context(|| format!("{name}: not a node calibration"))?;
+    if cal.node != a.id {
+        anyhow::bail!(
+            "{name}: the model is for node {}, not node {}",
+            cal.node,
+            a.id
+        );
+    }
+    if let Some(rev) = a.hw_rev {
+        cal.hardware_revision = rev;
+    }
+    let mut store = open(db)?;
+    store_model(&mut store, &cal)?;
+    println!("node {}: calibration stored", cal.node);
+    Ok(())
+}
+
+/// Provenance bits of one sample: per axis (acc x, y, z, gyro x, y, z) two
+/// bits of range source (0 low, 1 blend, 2 high, 3 high for lack of low)
+/// and one saturation bit.
+fn flag_bits(f: &inkine_calib::SampleFlags) -> u32 {
+    let mut bits = 0u32;
+    for (i, a) in f.acc.iter().chain(&f.gyro).enumerate() {
+        let source = match a.source {
+            RangeSource::Low => 0,
+            RangeSource::Blend => 1,
+            RangeSource::High => 2,
+            _ => 3,
+        };
+        bits |= (source | (u32::from(a.saturated) << 2)) << (3 * i);
+    }
+    bits
+}
+
+/// One node's gesture through the calibration: (stream rows, low rows).
+fn calibrate_gesture_node(
+    store: &Store,
+    gesture: GestureId,
+    node: u8,
+    cal: &NodeCalibration,
+) -> anyhow::Result<(Vec<CalibSample>, Vec<CalibSample>)> {
+    let high = store.raw_imu(gesture, node, ImuRange::High)?;
+    let low = store.raw_imu(gesture, node, ImuRange::Low)?;
+    let compass = store.raw_compass(gesture, node)?;
+    let mag = store.raw_mag(gesture, node)?;
+    let mut records: Vec<TimedRecord> = Vec::with_capacity(high.len() + low.len());
+    let imu = |s: &inkine_store::RawImuSample| ImuRecord {
+        gyro: s.gyro_counts,
+        acc: s.acc_counts,
+        timestamp_ms: s.node_time_ms as u16,
+    };
+    let timed = |t: u64, record| TimedRecord {
+        node,
+        time_ms: t,
+        record,
+    };
+    records.extend(
+        high.iter()
+            .map(|s| timed(s.sample.node_time_ms, Record::High(imu(&s.sample)))),
+    );
+    records.extend(
+        low.iter()
+            .map(|s| timed(s.sample.node_time_ms, Record::Low(imu(&s.sample)))),
+    );
+    records.extend(compass.iter().map(|(_, c)| {
+        timed(
+            c.sample.node_time_ms,
+            Record::Compass(CompassRecord {
+                heading_decideg: c.sample.heading_decideg,
+                pitch_decideg: c.sample.pitch_decideg,
+                roll_decideg: c.sample.roll_decideg,
+                timestamp_ms: c.sample.node_time_ms as u16,
+            }),
+        )
+    }));
+    records.extend(mag.iter().map(|m| {
+        timed(
+            m.sample.node_time_ms,
+            Record::Meta(MetaRecord {
+                timestamp_ms: m.sample.node_time_ms as u16,
+                meta: Meta::Magnetometer {
+                    raw: m.sample.mag_counts,
+                },
+            }),
+        )
+    }));
+    records.sort_by_key(|r| r.time_ms);
+    let stream = assemble_node_stream(&records, cal, &StreamSettings::default())
+        .with_context(|| format!("gesture {gesture}, node {node}"))?;
+    // base time of each node ms, from the stored high-range samples
+    let base_of = |t: u64| -> f64 {
+        let i = high.partition_point(|h| h.sample.node_time_ms < t);
+        let (a, b) = match (i.checked_sub(1).and_then(|j| high.get(j)), high.get(i)) {
+            (_, Some(b)) if b.sample.node_time_ms == t => return b.base_time_s,
+            (Some(a), Some(b)) => (a, b),
+            (Some(a), None) => return a.base_time_s + (t - a.sample.node_time_ms) as f64 / 1e3,
+            (None, Some(b)) => return b.base_time_s - (b.sample.node_time_ms - t) as f64 / 1e3,
+            (None, None) => return t as f64 / 1e3,
+        };
+        let f = (t - a.sample.node_time_ms) as f64
+            / (b.sample.node_time_ms - a.sample.node_time_ms) as f64;
+        a.base_time_s + f * (b.base_time_s - a.base_time_s)
+    };
+    let rows = stream
+        .samples
+        .iter()
+        .map(|s| CalibSample {
+            base_time_s: base_of(s.time_ms),
+            acc_m_s2: s.specific_force_m_s2.into(),
+            gyro_rad_s: s.angular_rate_rad_s.into(),
+            flags: flag_bits(&s.flags),
+        })
+        .collect();
+    let low_rows = low
+        .iter()
+        .map(|s| {
+            let v = inkine_calib::imu_to_si(&cal.low_gyro, &cal.low_acc, &imu(&s.sample));
+            CalibSample {
+                base_time_s: s.base_time_s,
+                acc_m_s2: v.specific_force_m_s2.into(),
+                gyro_rad_s: v.angular_rate_rad_s.into(),
+                flags: 0,
+            }
+        })
+        .collect();
+    Ok((rows, low_rows))
+}
+
+/// What `calibrate` did for one node.
+#[derive(Debug, Serialize)]
+struct NodeResult {
+    node: u8,
+    gestures: u64,
+    stream_samples: u64,
+    low_samples: u64,
+    saturated_samples: u64,
+}
+
+/// `inkine calibrate --session ID`
+pub fn run(db: &std::path::Path, a: &CalibrateArgs) -> anyhow::Result<()> {
+    let mut store = open(db)?;
+    let session = SessionId(a.session);
+    let gestures = store.gestures(session)?;
+    let mut models = std::collections::BTreeMap::new();
+    for g in &gestures {
+        for &n in &g.nodes {
+            if models.contains_key(&n) {
+                continue;
+            }
+            let model: Option<NodeCalibration> = store.node_model(n)?;
+            let Some(model) = model else {
+                anyhow::bail!(
+                    "node {n} has no calibration (store one with `inkine node calibrate {n} --model FILE`)"
+                );
+            };
+            models.insert(n, model);
+        }
+    }
+    let total: u64 = gestures.iter().map(|g| g.nodes.len() as u64).sum();
+    let bar = progress(total, "calibrating");
+    let mut results: std::collections::BTreeMap<u8, NodeResult> = Default::default();
+    for g in &gestures {
+        for &n in &g.nodes {
+            let (rows, low) = calibrate_gesture_node(&store, g.id, n, &models[&n])?;
+            store.replace_calibrated(g.id, n, &rows, &low)?;
+            let r = results.entry(n).or_insert(NodeResult {
+                node: n,
+                gestures: 0,
+                stream_samples: 0,
+                low_samples: 0,
+                saturated_samples: 0,
+            });
+            r.gestures += 1;
+            r.stream_samples += rows.len() as u64;
+            r.low_samples += low.len() as u64;
+            r.saturated_samples += rows.iter().filter(|s| s.flags & 0o444444 != 0).count() as u64;
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    let results: Vec<NodeResult> = results.into_values().collect();
+    if a.json {
+        return json(&results);
+    }
+    println!(
+        "session {}: {} gestures calibrated",
+        session,
+        gestures.len()
+    );
+    for r in &results {
+        println!(
+            "  node {}: {} gestures, {} samples at 1 kHz ({} with a saturated axis), {} low-range samples",
+            r.node, r.gestures, r.stream_samples, r.saturated_samples, r.low_samples
+        );
+    }
+    Ok(())
+}

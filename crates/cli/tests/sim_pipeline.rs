@@ -1,0 +1,165 @@
+//! The simulator's cards through the real binary: `sim`, `node calibrate`,
+//! `import`, `calibrate`, checked against the physics of a resting body.
+
+mod common;
+
+use common::*;
+use inkine_store::{CalibTable, GestureId, SessionId, Store};
+
+#[test]
+fn simulated_cards_import_and_calibrate_to_gravity_at_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("sim.db");
+    let cards = dir.path().join("cards");
+    ok(&db, &["init"]);
+    let out = json(
+        &db,
+        &[
+            "sim",
+            "--out",
+            cards.to_str().unwrap(),
+            "--gestures",
+            "1",
+            "--no-truth",
+            "--json",
+        ],
+    );
+    assert_eq!(out["cards"].as_array().unwrap().len(), 5);
+    ok(
+        &db,
+        &[
+            "player",
+            "add",
+            "--first",
+            "Sim",
+            "--last",
+            "Pitcher",
+            "--height-m",
+            "1.85",
+            "--mass-kg",
+            "90",
+        ],
+    );
+    for n in 1..=5 {
+        let model = cards.join(format!("node{n}-calibration.json"));
+        ok(
+            &db,
+            &[
+                "node",
+                "calibrate",
+                &n.to_string(),
+                "--model",
+                model.to_str().unwrap(),
+            ],
+        );
+    }
+    let session = ok(
+        &db,
+        &[
+            "session",
+            "add",
+            "--player",
+            "1",
+            "--date",
+            "2026-12-14",
+            "--name",
+            "sim",
+            "--hand-node",
+            "1",
+            "--forearm-node",
+            "2",
+            "--upper-arm-node",
+            "3",
+            "--chest-node",
+            "4",
+            "--waist-node",
+            "5",
+        ],
+    );
+    let session = session.trim();
+    let images: Vec<String> = out["cards"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["file"].as_str().unwrap().to_string())
+        .collect();
+    let mut args = vec!["import", "--session", session];
+    args.extend(images.iter().map(String::as_str));
+    ok(&db, &args);
+    let calibrated = json(&db, &["calibrate", "--session", session, "--json"]);
+    assert_eq!(calibrated.as_array().unwrap().len(), 5);
+
+    let store = Store::open(&db).unwrap();
+    let gestures = store.gestures(SessionId(session.parse().unwrap())).unwrap();
+    assert_eq!(gestures.len(), 1, "one marked pitch");
+    assert_eq!(gestures[0].nodes, vec![1, 2, 3, 4, 5]);
+    let g: GestureId = gestures[0].id;
+    for node in 1..=5u8 {
+        let s = store.calibrated(g, node, CalibTable::Stream).unwrap();
+        // 0.5 s before the marker to at most 5 s after it, at 1 kHz
+        assert!(
+            s.len() > 3000 && s.len() <= 5500,
+            "node {node}: {}",
+            s.len()
+        );
+        // the first 300 ms are the pre-roll: the athlete stands still
+        let rest = &s[..300];
+        let mean = |f: &dyn Fn(&inkine_store::CalibSample) -> f64| {
+            rest.iter().map(|x| f(&x.sample)).sum::<f64>() / rest.len() as f64
+        };
+        let g_mag = mean(&|x| {
+            (x.acc_m_s2[0].powi(2) + x.acc_m_s2[1].powi(2) + x.acc_m_s2[2].powi(2)).sqrt()
+        });
+        assert!(
+            (g_mag - 9.81).abs() < 0.15,
+            "node {node}: |f| at rest {g_mag}"
+        );
+        let w = mean(&|x| {
+            (x.gyro_rad_s[0].powi(2) + x.gyro_rad_s[1].powi(2) + x.gyro_rad_s[2].powi(2)).sqrt()
+        });
+        eprintln!("node {node}: at rest |f| = {g_mag:.3} m/s², |omega| = {w:.4} rad/s");
+        assert!(w < 0.05, "node {node}: |omega| at rest {w}");
+        // and the pitch itself is violent at the hand
+        if node == 1 {
+            let peak = s
+                .iter()
+                .map(|x| {
+                    x.sample
+                        .gyro_rad_s
+                        .iter()
+                        .map(|v| v * v)
+                        .sum::<f64>()
+                        .sqrt()
+                })
+                .fold(0.0, f64::max);
+            assert!(peak > 20.0, "hand peak rate {peak} rad/s");
+        }
+    }
+    // calibrating again replaces, it does not add
+    let before = count(&db, "CALIB_GESTURE_DATA");
+    ok(&db, &["calibrate", "--session", session]);
+    assert_eq!(count(&db, "CALIB_GESTURE_DATA"), before);
+}
+
+#[test]
+fn calibrate_without_a_model_says_which_node() {
+    let dir = tempfile::tempdir().unwrap();
+    let (db, session) = setup(dir.path());
+    let img = dir.path().join("n1.img");
+    std::fs::write(&img, session_recording(1, 1).image()).unwrap();
+    ok(
+        &db,
+        &["import", "--session", &session, img.to_str().unwrap()],
+    );
+    let before = counts(&db);
+    let e = fails(&db, &["calibrate", "--session", &session]);
+    assert!(e.contains("node 1 has no calibration"), "{e}");
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, "{\"node\": 1}").unwrap();
+    let e = fails(
+        &db,
+        &["node", "calibrate", "1", "--model", bad.to_str().unwrap()],
+    );
+    assert!(e.contains("not a node calibration"), "{e}");
+    assert_eq!(counts(&db), before);
+}
