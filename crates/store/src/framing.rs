@@ -109,7 +109,7 @@ mod tests {
     fn windows_follow_markers() {
         let p = FramingParams {
             pre_roll_s: 0.5,
-            max_len_s: 5.0,
+            max_len_s: 3.0,
         };
         let w = windows(&[g(10_000, 1), g(12_000, 2), g(30_000, 3)], &p);
         assert_eq!(w.len(), 3);
