@@ -36,6 +36,10 @@ pub struct FramingSettings {
     /// A gesture's peak angular rate must exceed this, rad/s; smaller peaks are not
     /// gestures. Default 5 rad/s (286 °/s).
     pub min_peak_rate_rad_s: f64,
+    /// A pause shorter than this, s, does not end a gesture: if motion above a fifth
+    /// of the minimum peak rate resumes within it, the gesture goes on (a pitch's
+    /// follow-through after a momentary stop). Default 0.75 s.
+    pub min_rest_s: f64,
 }
 
 impl Default for FramingSettings {
@@ -48,6 +52,7 @@ impl Default for FramingSettings {
             max_tolerance: 0.5,
             rest_rate_per_tolerance_rad_s: 10.0,
             min_peak_rate_rad_s: 5.0,
+            min_rest_s: 0.75,
         }
     }
 }
@@ -260,12 +265,27 @@ fn frame_in(
                 peak,
                 max_tolerance: s.max_tolerance,
             })?;
-    let (end, end_tolerance) = index
-        .rest_after(peak, hi, s)
-        .ok_or(FramingError::NoRestAfter {
-            peak,
-            max_tolerance: s.max_tolerance,
-        })?;
+    let no_after = FramingError::NoRestAfter {
+        peak,
+        max_tolerance: s.max_tolerance,
+    };
+    let (mut end, mut end_tolerance) = index.rest_after(peak, hi, s).ok_or(no_after.clone())?;
+    let (mut start, mut start_tolerance) = (start, start_tolerance);
+    let gap = (s.min_rest_s * s.sample_rate_hz).round() as usize;
+    let moving = |i: &usize| index.rate[*i] > 0.2 * s.min_peak_rate_rad_s;
+    // Motion resuming within the minimum rest continues the gesture.
+    while let Some(resume) = (end..(end + gap).min(hi)).find(moving) {
+        (end, end_tolerance) = index.rest_after(resume, hi, s).ok_or(no_after.clone())?;
+    }
+    while let Some(resume) = (start.saturating_sub(gap).max(lo)..start)
+        .rev()
+        .find(moving)
+    {
+        match index.rest_before(lo, resume, s) {
+            Some(found) => (start, start_tolerance) = found,
+            None => break,
+        }
+    }
     Ok(Gesture {
         start,
         peak,

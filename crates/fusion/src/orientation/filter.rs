@@ -51,6 +51,8 @@ pub struct OrientationFilter {
     mag_ref: MagneticReference,
     since_heading_s: f64,
     last_rate_rad_s: f64,
+    /// Largest bias-corrected rate since the previous heading sample, rad/s.
+    max_rate_since_heading_rad_s: f64,
     tilt_known: bool,
     heading_known: bool,
     /// A heading sample that arrived before the tilt was known, used as soon as it is.
@@ -85,6 +87,7 @@ impl OrientationFilter {
             mag_ref: MagneticReference::default(),
             since_heading_s: 0.0,
             last_rate_rad_s: 0.0,
+            max_rate_since_heading_rad_s: 0.0,
             tilt_known: false,
             heading_known: false,
             pending_heading: None,
@@ -159,6 +162,11 @@ impl OrientationFilter {
         self.acc_elapsed_s += dt_s;
         self.since_heading_s += dt_s;
         self.last_rate_rad_s = omega.norm();
+        if self.last_rate_rad_s > self.settings.gravity_max_rate_rad_s {
+            self.acc_in_gate = false;
+        }
+        self.max_rate_since_heading_rad_s =
+            self.max_rate_since_heading_rad_s.max(self.last_rate_rad_s);
         let rest = self.rest.add_gyro(gyro_rad_s, dt_s);
         self.flags.at_rest = self.rest.at_rest();
         if let Some(w) = rest
@@ -245,6 +253,10 @@ impl OrientationFilter {
     /// reading, whichever the settings' [`HeadingSource`] names; others are ignored.
     pub fn update_heading(&mut self, heading: &HeadingInput) {
         let dt_since = core::mem::replace(&mut self.since_heading_s, 0.0);
+        let max_rate =
+            core::mem::replace(&mut self.max_rate_since_heading_rad_s, self.last_rate_rad_s);
+        let blur = max_rate.max(self.last_rate_rad_s) * self.settings.heading_latency_s;
+        let sharp = blur <= self.settings.max_heading_blur_rad;
         let usable = match (self.settings.heading_source, heading) {
             (HeadingSource::Magnetometer, HeadingInput::Magnetometer(m)) => {
                 if !m.iter().all(|v| v.is_finite()) || m.norm() == 0.0 {
@@ -255,16 +267,22 @@ impl OrientationFilter {
                     self.pending_heading = Some(*heading);
                     return;
                 }
-                let s = &self.settings;
-                let verdict = self.mag_ref.check(
-                    &(self.r * m),
-                    dt_since,
-                    s.mag_norm_gate,
-                    s.mag_dip_gate_rad,
-                    s.mag_reject_timeout_s,
-                );
-                self.flags.magnetic_disturbance = verdict == MagVerdict::Disturbed;
-                verdict == MagVerdict::Accept
+                if !sharp {
+                    // A stale reading during fast rotation: neither fused nor used to
+                    // judge the magnetic environment.
+                    false
+                } else {
+                    let s = &self.settings;
+                    let verdict = self.mag_ref.check(
+                        &(self.r * m),
+                        dt_since,
+                        s.mag_norm_gate,
+                        s.mag_dip_gate_rad,
+                        s.mag_reject_timeout_s,
+                    );
+                    self.flags.magnetic_disturbance = verdict == MagVerdict::Disturbed;
+                    verdict == MagVerdict::Accept
+                }
             }
             (HeadingSource::Compass, HeadingInput::Compass(qc)) => {
                 let finite = qc.coords.iter().all(|v| v.is_finite());
@@ -277,7 +295,8 @@ impl OrientationFilter {
                     return;
                 }
                 !self.flags.gravity_rejected
-                    && self.last_rate_rad_s < self.settings.compass_max_rate_rad_s
+                    && sharp
+                    && max_rate.max(self.last_rate_rad_s) < self.settings.compass_max_rate_rad_s
             }
             _ => return,
         };
@@ -302,7 +321,7 @@ impl OrientationFilter {
             return;
         }
         self.propagate();
-        let r = self.settings.heading_noise_rad.powi(2);
+        let r = self.settings.heading_noise_rad.powi(2) + blur * blur;
         let bias = self.settings.motion_bias_estimation;
         self.err.update_scalar(&unit_row(1, 1.0), residual, r, bias);
         self.apply_correction();

@@ -55,6 +55,8 @@ pub struct RestDetector {
     acc_std_m_s2: f64,
     elapsed_s: f64,
     gyro: Moments,
+    /// The gyro moments of the window's first half, for the trend test.
+    gyro_first_half: Option<Moments>,
     acc: Moments,
     at_rest: bool,
 }
@@ -69,6 +71,7 @@ impl RestDetector {
             acc_std_m_s2,
             elapsed_s: 0.0,
             gyro: Moments::default(),
+            gyro_first_half: None,
             acc: Moments::default(),
             at_rest: false,
         }
@@ -88,11 +91,26 @@ impl RestDetector {
     pub fn add_gyro(&mut self, gyro_rad_s: &Vector3<f64>, dt_s: f64) -> Option<RestWindow> {
         self.gyro.add(gyro_rad_s);
         self.elapsed_s += dt_s;
+        if self.gyro_first_half.is_none() && self.elapsed_s >= self.window_s / 2.0 {
+            self.gyro_first_half = Some(self.gyro);
+        }
         if self.elapsed_s < self.window_s {
             return None;
         }
         let g_std = self.gyro.max_std();
-        let rest = self.gyro.n >= 3
+        // The trend test: the two halves' means agree within the noise. A window where
+        // motion starts or stops (a rate growing from zero) fails it even while its
+        // mean and spread are small, and would otherwise teach the bias that motion.
+        let trend_ok = self.gyro_first_half.is_some_and(|h| {
+            let n1 = f64::from(h.n.max(1));
+            let n2 = f64::from((self.gyro.n - h.n).max(1));
+            let m1 = h.sum / n1;
+            let m2 = (self.gyro.sum - h.sum) / n2;
+            let tol = 4.0 * g_std.max(1e-4) * (1.0 / n1 + 1.0 / n2).sqrt();
+            (m1 - m2).amax() <= tol
+        });
+        let rest = trend_ok
+            && self.gyro.n >= 3
             && self.acc.n >= 3
             && self.gyro.mean().norm() < self.max_rate_rad_s
             && g_std < self.gyro_std_rad_s
@@ -105,6 +123,7 @@ impl RestDetector {
         self.at_rest = rest;
         self.elapsed_s = 0.0;
         self.gyro = Moments::default();
+        self.gyro_first_half = None;
         self.acc = Moments::default();
         rest.then_some(out)
     }
@@ -138,5 +157,16 @@ mod tests {
             any |= t.add_gyro(&Vector3::new(0.0, 3.5, 0.0), 0.001).is_some();
         }
         assert!(!any && !t.at_rest());
+        // A rate creeping up from zero (the start of a gesture) is not rest.
+        let mut o = detector();
+        let mut onset = false;
+        for k in 0..100 {
+            o.add_acc(&Vector3::new(0.0, 9.81, 0.0));
+            let u = k as f64 / 100.0;
+            onset |= o
+                .add_gyro(&Vector3::new(0.0, 0.0, 0.1 * u.powi(3)), 0.001)
+                .is_some();
+        }
+        assert!(!onset);
     }
 }

@@ -44,6 +44,11 @@ pub struct Settings {
     /// A window is used for gravity correction only if every sample's |f| is within
     /// this fraction of g. Default 0.05 (the high-g rejection gate).
     pub gravity_gate: f64,
+    /// A window is used for gravity correction only if the node turned slower than
+    /// this throughout, rad/s: centripetal and tangential acceleration at a sensor a
+    /// few decimetres from the joint can keep |f| near g while tilting it. Default
+    /// 1.5 rad/s.
+    pub gravity_max_rate_rad_s: f64,
     /// Extra direction noise, rad, added to a gravity update per unit of relative
     /// |f| − g deviation of the window mean, to discount slow dynamic acceleration.
     /// Default 2.0 rad (a 1 % deviation adds 0.02 rad ≈ 1.1°).
@@ -53,6 +58,14 @@ pub struct Settings {
     pub gravity_noise_floor_rad: f64,
     /// Heading noise of one magnetometer or compass sample, rad. Default 0.02 rad (≈ 1°).
     pub heading_noise_rad: f64,
+    /// How old a heading sample may be when it is logged, s: the HMC6343 answers from
+    /// its last internal update (10 Hz), so a reading can be up to 0.1 s stale. The
+    /// heading noise grows by (largest rate since the previous heading sample × this)
+    /// and the sample is refused when that exceeds [`Settings::max_heading_blur_rad`].
+    /// Default 0.1 s.
+    pub heading_latency_s: f64,
+    /// See [`Settings::heading_latency_s`]. Default 0.05 rad (2.9°).
+    pub max_heading_blur_rad: f64,
     /// The compass is used only while the node turns slower than this, rad/s, and the
     /// last accelerometer window passed the gravity gate (its tilt, and so its
     /// tilt-compensated heading, is only right when the node is quasi-static).
@@ -73,7 +86,7 @@ pub struct Settings {
     /// (8.6 °/s, above any plausible bias).
     pub rest_max_rate_rad_s: f64,
     /// Rest detection: per-axis gyro standard deviation below this, rad/s. Default
-    /// 0.05 rad/s.
+    /// 0.02 rad/s (a few times the low-range gyro's noise).
     pub rest_gyro_std_rad_s: f64,
     /// Rest detection: per-axis accelerometer standard deviation below this, m/s².
     /// Default 0.3 m/s².
@@ -99,16 +112,19 @@ impl Default for Settings {
             acc_noise_m_s2: 0.15,
             acc_window_s: 0.01,
             gravity_gate: 0.05,
+            gravity_max_rate_rad_s: 1.5,
             gravity_dynamic_noise_rad: 2.0,
             gravity_noise_floor_rad: 0.01,
             heading_noise_rad: 0.02,
+            heading_latency_s: 0.1,
+            max_heading_blur_rad: 0.05,
             compass_max_rate_rad_s: 0.5,
             mag_norm_gate: 0.1,
             mag_dip_gate_rad: 10f64.to_radians(),
             mag_reject_timeout_s: 20.0,
             rest_window_s: 0.5,
             rest_max_rate_rad_s: 0.15,
-            rest_gyro_std_rad_s: 0.05,
+            rest_gyro_std_rad_s: 0.02,
             rest_acc_std_m_s2: 0.3,
             rest_bias_estimation: true,
             motion_bias_estimation: true,
