@@ -83,6 +83,29 @@ pub enum StepReference {
     },
 }
 
+impl RigStep {
+    /// For a static step, the direction of the specific force (world up)
+    /// in node axes: what the accelerometer sees, unit length.
+    pub fn up_in_node(&self) -> Option<[f64; 3]> {
+        match self.motion {
+            RigMotion::Static { rot } => {
+                let v = rot.inverse() * Vec3::y();
+                Some([v.x, v.y, v.z])
+            }
+            RigMotion::Spin { .. } => None,
+        }
+    }
+
+    /// For a spin step, the true mean rate about the node's spin axis,
+    /// rad/s (the tachometer shows it rounded).
+    pub fn true_rate_rad_s(&self) -> Option<f64> {
+        match self.motion {
+            RigMotion::Spin { rate_rad_s, .. } => Some(rate_rad_s),
+            RigMotion::Static { .. } => None,
+        }
+    }
+}
+
 /// A rig as a motion source.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rig {

@@ -7,6 +7,7 @@ use crate::chain::LinkKin;
 use crate::compass::Hmc6343;
 use crate::gesture::{Gesture, GestureKind, GestureParams};
 use crate::log::{BaseEvent, LogConfig, NodeLog, write_node_log};
+use crate::profile::Transition;
 use crate::sensor::{
     MotionSource, NodeClock, NodeId, NodeKinematics, NodeSensor, Placement, SensorErrors, Thermal,
     default_noise_si, draw_bias, draw_calibration, draw_led_spikes, misplace, nominal_placement,
@@ -143,6 +144,28 @@ impl Scenario {
             gestures.push(g);
         }
         let duration_s = t;
+        // Different gestures rest in different poses: walk from one to the
+        // next smoothly in the middle of the rest between them.
+        for i in 1..gestures.len() {
+            let (gap_a, gap_b) = (gestures[i - 1].instants.end_s, gestures[i].instants.start_s);
+            let mid = 0.5 * (gap_a + gap_b);
+            let dur = (0.5 * (gap_b - gap_a)).clamp(0.05, 0.8);
+            let targets: Vec<f64> = gestures[i].coords.iter().map(|c| c.initial).collect();
+            let base_targets: Vec<f64> = gestures[i].base.iter().map(|c| c.initial).collect();
+            let prev = &mut gestures[i - 1];
+            for (c, target) in prev.coords.iter_mut().zip(targets) {
+                let delta = target - c.final_value();
+                if delta.abs() > 1e-12 {
+                    c.transitions.push(Transition::centred(mid, dur, delta));
+                }
+            }
+            for (c, target) in prev.base.iter_mut().zip(base_targets) {
+                let delta = target - c.final_value();
+                if delta.abs() > 1e-12 {
+                    c.transitions.push(Transition::centred(mid, dur, delta));
+                }
+            }
+        }
         let truth = gestures
             .iter()
             .enumerate()

@@ -63,9 +63,20 @@ fn gestures_rest_before_and_after_and_have_their_magnitudes() {
             GestureKind::Pitch => assert!(peak_rate > 5000.0),
         }
     }
-    // Gestures do not overlap and are in order.
+    // Gestures do not overlap, and the athlete walks smoothly from one
+    // rest pose to the next: the session motion never jumps.
     for w in s.truth.windows(2) {
         assert!(w[0].instants().end_s < w[1].instants().start_s);
+    }
+    let mut prev = s.motion.kinematics(0.0);
+    let mut t = 0.0;
+    while t < s.duration_s {
+        t += 1e-3;
+        let k = s.motion.kinematics(t);
+        for (a, b) in prev.iter().zip(&k) {
+            assert!((a.com_pos_m - b.com_pos_m).norm() < 0.06, "jump at {t}");
+        }
+        prev = k;
     }
 }
 

@@ -223,3 +223,41 @@ fn noise_is_seeded_and_switchable() {
         "no noise at rest: {zs:?}"
     );
 }
+
+#[test]
+fn beacons_let_the_protocol_aligner_recover_each_node_clock() {
+    let s = Scenario {
+        gestures: vec![GestureKind::Pitch; 2],
+        ..Scenario::default()
+    }
+    .build();
+    let mut aligner = inkine_protocol::Aligner::default();
+    let logs = s.logs();
+    for log in &logs {
+        let (records, _) = decode_all(&log.image[..]).expect("decode");
+        for r in &records {
+            aligner.observe(r);
+        }
+    }
+    let alignment = aligner.finish();
+    let mut drifts = Vec::new();
+    for node in &s.nodes {
+        drifts.push(node.clock.drift);
+        for t in [1.0, s.duration_s / 2.0, s.duration_s - 1.0] {
+            let node_ms = (node.clock.node_us(t) / 1000.0).round() as u64;
+            let base = alignment
+                .to_base_ms(node.node.id(), node_ms)
+                .expect("aligned");
+            let truth_ms = node.clock.session_s(node_ms * 1000) * 1000.0;
+            // Beacons are logged at the next whole node ms after arrival:
+            // the fit carries that up-to-1-ms quantisation bias.
+            assert!(
+                (base - truth_ms).abs() < 1.5,
+                "{:?} at {t}: {base} vs {truth_ms}",
+                node.node
+            );
+        }
+    }
+    // The clocks differ: offsets of seconds, drifts of tens of ppm.
+    assert!(drifts.iter().any(|d| d.abs() > 5e-6));
+}
