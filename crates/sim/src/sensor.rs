@@ -388,7 +388,10 @@ pub fn misplace(p: Placement, node: NodeId, rng: &mut ChaCha8Rng) -> Placement {
 /// Draws a node's true calibration: nominal slopes with a few percent
 /// spread and offsets near 512 (Table 2.2: 512/508/508 with ±4 counts; the
 /// externally biased high-range gyros more), low-range accelerometer y
-/// reversed as in the thesis.
+/// reversed as in the thesis. Table 2.2 reads 448 / 512 / 575 for x at
+/// "+1 g / 0 g / −1 g" of gravity along the axis, i.e. at specific force
+/// −g / 0 / +g: a slope of +64 counts/g on x and z and −67.5 on y, which is
+/// what this model draws around.
 pub fn draw_calibration(spread: bool, rng: &mut ChaCha8Rng) -> NodeCalibration {
     let mut channels = [[ChannelCal {
         slope_counts_per_si: 0.0,
