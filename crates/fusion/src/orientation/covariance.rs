@@ -84,9 +84,15 @@ impl ErrorState {
             k.fixed_rows_mut::<3>(3).fill(0.0);
         }
         self.x += k * innovation;
-        // Joseph form: valid for the suboptimal (Schmidt) gain and symmetric.
-        let i_kh = Matrix6::identity() - k * h.transpose();
-        self.p = i_kh * self.p * i_kh.transpose() + k * k.transpose() * r;
+        if update_bias {
+            // Optimal gain: P − (Ph)(Ph)ᵀ/s, symmetric by construction and a rank-one
+            // update (36 products instead of the Joseph form's ~450).
+            self.p -= ph * (ph.transpose() / s);
+        } else {
+            // Joseph form: valid for the suboptimal (Schmidt) gain.
+            let i_kh = Matrix6::identity() - k * h.transpose();
+            self.p = i_kh * self.p * i_kh.transpose() + k * k.transpose() * r;
+        }
         innovation * innovation / s
     }
 
