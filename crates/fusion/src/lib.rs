@@ -22,3 +22,4 @@ pub mod kinetics;
 pub mod orientation;
 pub mod ragdoll;
 pub mod skeleton;
+pub mod stats;

@@ -309,3 +309,50 @@ fn free_ragdoll_follows_the_noise_free_pitch() {
         );
     }
 }
+
+#[test]
+fn pitch_metrics_match_the_truth_on_noise_free_data() {
+    let case = noise_free_pitch(0.25, 0.05);
+    let out =
+        fuse_direct(&case.skeleton, &case.input, &KineticsSettings::default()).expect("fuses");
+    let angles = angle_series(
+        &case.skeleton,
+        &out,
+        inkine_fusion::skeleton::Handedness::Right,
+    );
+    let m = inkine_fusion::stats::pitch_metrics(
+        &case.skeleton,
+        &out,
+        &angles,
+        case.input.release_sample,
+    )
+    .expect("arm");
+    let best = |f: &dyn Fn(&TruthSample) -> f64| {
+        case.truth
+            .iter()
+            .skip(1)
+            .map(f)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let er = best(&|t| t.angles.shoulder_external_rotation_rad);
+    let varus = best(&|t| t.clinical.elbow_varus_moment_n_m);
+    let ir = best(&|t| t.clinical.shoulder_ir_moment_n_m);
+    let compression = best(&|t| t.clinical.shoulder_compression_n);
+    eprintln!(
+        "pitch metrics: max ER {:.2}° (truth {:.2}°), varus {:.2} N·m ({:.2}), IR moment {:.2} N·m ({:.2}), distraction {:.1} N ({:.1}), IR velocity {:.0} °/s",
+        m.max_external_rotation_rad.0.to_degrees(),
+        er.to_degrees(),
+        m.peak_elbow_varus_n_m.0,
+        varus,
+        m.peak_shoulder_internal_rotation_n_m.0,
+        ir,
+        m.peak_shoulder_distraction_n.0,
+        compression,
+        m.peak_internal_rotation_velocity_rad_s.0.to_degrees()
+    );
+    assert!((m.max_external_rotation_rad.0 - er).abs().to_degrees() < 0.1);
+    assert!((m.peak_elbow_varus_n_m.0 - varus).abs() < 0.005 * varus.abs());
+    assert!((m.peak_shoulder_internal_rotation_n_m.0 - ir).abs() < 0.005 * ir.abs());
+    assert!((m.peak_shoulder_distraction_n.0 - compression).abs() < 0.005 * compression.abs());
+    assert_eq!(m.ball_release_index, 250);
+}

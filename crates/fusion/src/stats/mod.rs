@@ -1,0 +1,326 @@
+//! Gesture and session statistics from fused gestures: the thesis' SWING_METADATA and
+//! SWING_SEGMENT_METADATA per gesture, the pitching metrics (maximum external rotation,
+//! peak internal-rotation velocity, peak elbow varus and shoulder internal-rotation
+//! torques, peak shoulder distraction force, ball release) and their per-session mean,
+//! standard deviation, minimum and maximum.
+//!
+//! Definitions the thesis leaves open, fixed here:
+//! - a segment's *speed* is its CoM speed from the fused momenta, its *acceleration*
+//!   the magnitude of its node's specific force, its *angular velocity* |ω|;
+//! - *impact* is the instant of the largest drop of the hand's speed between
+//!   consecutive samples after its peak (a bat meeting a ball); without one (a free
+//!   swing, a pitch) it is the peak itself;
+//! - *efficiency* is the hand speed at impact over the peak hand speed;
+//! - the *predicted bat speed* is the speed of a point `bat_length_m` out along the
+//!   hand's bat axis, from the hand's velocity and angular velocity.
+
+mod summary;
+
+pub use summary::Summary;
+
+use nalgebra::Vector3;
+
+use crate::angles::JointAngles;
+use crate::kinetics::{FusionOutput, GestureInput};
+use crate::skeleton::{JointKind, SegmentKind, Skeleton};
+
+const MPH_PER_M_S: f64 = 3600.0 / 1609.344;
+
+/// SWING_SEGMENT_METADATA: one node's peaks over a gesture.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SegmentPeaks {
+    /// The segment the node is on.
+    pub segment: SegmentKind,
+    /// Sample of the largest specific force.
+    pub peak_acceleration_index: usize,
+    /// Largest |specific force|, m/s².
+    pub peak_acceleration_m_s2: f64,
+    /// Sample of the largest angular rate.
+    pub peak_angular_velocity_index: usize,
+    /// Largest |ω|, rad/s.
+    pub peak_angular_velocity_rad_s: f64,
+    /// Largest CoM speed, mph (the thesis' unit).
+    pub peak_speed_mph: f64,
+}
+
+/// SWING_METADATA of one gesture.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwingMetadata {
+    /// First sample of the gesture.
+    pub start_index: usize,
+    /// Last sample of the gesture.
+    pub end_index: usize,
+    /// Sample of the peak hand speed.
+    pub peak_index: usize,
+    /// Sample of impact (see the module docs).
+    pub impact_index: usize,
+    /// Hand speed at impact over the peak hand speed.
+    pub efficiency: f64,
+    /// Hand speed at impact, m/s.
+    pub hand_speed_at_impact_m_s: f64,
+    /// Hand speed as a percentage of the (predicted) bat speed at impact.
+    pub hand_percent_of_bat_speed: f64,
+    /// Predicted bat speed at impact, m/s.
+    pub predicted_bat_speed_m_s: f64,
+    /// Time from the hand's speed peak to the bat's, s.
+    pub bat_minus_hand_peak_s: f64,
+}
+
+/// The pitching metrics of one pitch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PitchMetrics {
+    /// Maximum clinical external rotation, rad, and its sample.
+    pub max_external_rotation_rad: (f64, usize),
+    /// Peak internal-rotation velocity (−d(ER)/dt), rad/s, and its sample.
+    pub peak_internal_rotation_velocity_rad_s: (f64, usize),
+    /// Peak elbow varus moment (about the forearm's antero-posterior axis), N·m.
+    pub peak_elbow_varus_n_m: (f64, usize),
+    /// Peak shoulder internal-rotation moment (about the humeral long axis), N·m.
+    pub peak_shoulder_internal_rotation_n_m: (f64, usize),
+    /// Peak shoulder force resisting distraction (along the humerus, proximally), N.
+    pub peak_shoulder_distraction_n: (f64, usize),
+    /// Ball release: the given sample, else the peak hand speed.
+    pub ball_release_index: usize,
+}
+
+fn argmax(values: impl Iterator<Item = f64>) -> (f64, usize) {
+    values
+        .enumerate()
+        .fold((f64::NEG_INFINITY, 0), |(best, bi), (i, v)| {
+            if v > best { (v, i) } else { (best, bi) }
+        })
+}
+
+fn speed(out: &FusionOutput, skeleton: &Skeleton, i: usize, k: usize) -> f64 {
+    out.segments[i].linear_momentum_world_n_s[k].norm() / skeleton.segments[i].mass_kg
+}
+
+/// SWING_SEGMENT_METADATA for every node of a fused gesture.
+pub fn segment_peaks(
+    skeleton: &Skeleton,
+    input: &GestureInput,
+    out: &FusionOutput,
+) -> Vec<SegmentPeaks> {
+    let n = out.len().min(input.len());
+    skeleton
+        .segments
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let node = &input.nodes[i];
+            let (acc, ai) = argmax(
+                node.specific_force_node_m_s2
+                    .iter()
+                    .take(n)
+                    .map(|v| v.norm()),
+            );
+            let (w, wi) = argmax(node.omega_node_rad_s.iter().take(n).map(|v| v.norm()));
+            let (v, _) = argmax((0..n).map(|k| speed(out, skeleton, i, k)));
+            SegmentPeaks {
+                segment: s.kind,
+                peak_acceleration_index: ai,
+                peak_acceleration_m_s2: acc.max(0.0),
+                peak_angular_velocity_index: wi,
+                peak_angular_velocity_rad_s: w.max(0.0),
+                peak_speed_mph: v.max(0.0) * MPH_PER_M_S,
+            }
+        })
+        .collect()
+}
+
+/// SWING_METADATA of a fused gesture framed as `start..=end`; `bat_axis_hand` is the
+/// bat's direction in hand-segment axes (unit) and `bat_length_m` its length. `None`
+/// when the skeleton has no hand or the output is empty.
+pub fn swing_metadata(
+    skeleton: &Skeleton,
+    out: &FusionOutput,
+    start_index: usize,
+    end_index: usize,
+    bat_axis_hand: &Vector3<f64>,
+    bat_length_m: f64,
+) -> Option<SwingMetadata> {
+    let hand = skeleton.index_of(SegmentKind::Hand)?;
+    let n = out.len();
+    if n == 0 {
+        return None;
+    }
+    let (start, end) = (
+        start_index.min(n - 1),
+        end_index.min(n - 1).max(start_index.min(n - 1)),
+    );
+    let hand_speed: Vec<f64> = (start..=end)
+        .map(|k| speed(out, skeleton, hand, k))
+        .collect();
+    let seg = &out.segments[hand];
+    let bat_speed: Vec<f64> = (start..=end)
+        .map(|k| {
+            let v = seg.linear_momentum_world_n_s[k] / skeleton.segments[hand].mass_kg;
+            let tip = seg.orientation[k]
+                * (bat_axis_hand * bat_length_m + skeleton.segments[hand].com_m * 0.0);
+            (v + seg.omega_world_rad_s[k].cross(&tip)).norm()
+        })
+        .collect();
+    let (peak_speed, peak) = argmax(hand_speed.iter().copied());
+    let (_, bat_peak) = argmax(bat_speed.iter().copied());
+    let (drop, impact_after) = argmax(hand_speed.windows(2).skip(peak).map(|w| w[0] - w[1]));
+    // A drop of more than 5 % of the peak in one sample is an impact.
+    let impact = if drop > 0.05 * peak_speed {
+        peak + impact_after
+    } else {
+        peak
+    };
+    let hand_at_impact = hand_speed[impact];
+    let bat_at_impact = bat_speed[impact];
+    let dt = out.sample_period_s;
+    Some(SwingMetadata {
+        start_index: start,
+        end_index: end,
+        peak_index: start + peak,
+        impact_index: start + impact,
+        efficiency: if peak_speed > 0.0 {
+            hand_at_impact / peak_speed
+        } else {
+            0.0
+        },
+        hand_speed_at_impact_m_s: hand_at_impact,
+        hand_percent_of_bat_speed: if bat_at_impact > 0.0 {
+            100.0 * hand_at_impact / bat_at_impact
+        } else {
+            0.0
+        },
+        predicted_bat_speed_m_s: bat_at_impact,
+        bat_minus_hand_peak_s: (bat_peak as f64 - peak as f64) * dt,
+    })
+}
+
+/// The pitching metrics of a fused pitch, with its joint angles (from
+/// [`crate::angles::angle_series`]). `None` without the arm joints.
+pub fn pitch_metrics(
+    skeleton: &Skeleton,
+    out: &FusionOutput,
+    angles: &[JointAngles],
+    release_index: Option<usize>,
+) -> Option<PitchMetrics> {
+    let n = out.len().min(angles.len());
+    if n < 3 {
+        return None;
+    }
+    let ua = skeleton.index_of(SegmentKind::UpperArm)?;
+    let fa = skeleton.index_of(SegmentKind::Forearm)?;
+    let hand = skeleton.index_of(SegmentKind::Hand)?;
+    let sh = out.joint(JointKind::Shoulder)?;
+    let el = out.joint(JointKind::Elbow)?;
+    let dt = out.sample_period_s;
+    let er: Vec<f64> = angles
+        .iter()
+        .take(n)
+        .map(|a| a.shoulder_external_rotation_rad)
+        .collect();
+    let ir_velocity = (0..n).map(|k| {
+        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+        -(er[b] - er[a]) / ((b - a) as f64 * dt)
+    });
+    let y_h = |k: usize| out.segments[ua].orientation[k] * Vector3::y();
+    let z_f = |k: usize| out.segments[fa].orientation[k] * Vector3::z();
+    Some(PitchMetrics {
+        max_external_rotation_rad: argmax(er.iter().copied()),
+        peak_internal_rotation_velocity_rad_s: argmax(ir_velocity),
+        peak_elbow_varus_n_m: argmax((0..n).map(|k| el.moment_world_n_m[k].dot(&z_f(k)))),
+        peak_shoulder_internal_rotation_n_m: argmax(
+            (0..n).map(|k| sh.moment_world_n_m[k].dot(&y_h(k))),
+        ),
+        peak_shoulder_distraction_n: argmax((0..n).map(|k| sh.force_world_n[k].dot(&y_h(k)))),
+        ball_release_index: release_index
+            .unwrap_or_else(|| argmax((0..n).map(|k| speed(out, skeleton, hand, k))).1),
+    })
+}
+
+/// SESSION_METADATA: statistics over a session's swings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SessionMetadata {
+    /// Gesture duration, s.
+    pub duration_s: Option<Summary>,
+    /// Hand speed at impact, m/s.
+    pub hand_speed_at_impact_m_s: Option<Summary>,
+    /// Hand speed as % of bat speed.
+    pub hand_percent_of_bat_speed: Option<Summary>,
+    /// Time from the hand's peak to the bat's, s.
+    pub bat_minus_hand_peak_s: Option<Summary>,
+    /// Predicted bat speed, m/s.
+    pub predicted_bat_speed_m_s: Option<Summary>,
+}
+
+/// SESSION_METADATA of a session's swings (sample period `dt_s`).
+pub fn session_metadata(swings: &[SwingMetadata], dt_s: f64) -> SessionMetadata {
+    SessionMetadata {
+        duration_s: Summary::of(
+            swings
+                .iter()
+                .map(|s| (s.end_index - s.start_index) as f64 * dt_s),
+        ),
+        hand_speed_at_impact_m_s: Summary::of(swings.iter().map(|s| s.hand_speed_at_impact_m_s)),
+        hand_percent_of_bat_speed: Summary::of(swings.iter().map(|s| s.hand_percent_of_bat_speed)),
+        bat_minus_hand_peak_s: Summary::of(swings.iter().map(|s| s.bat_minus_hand_peak_s)),
+        predicted_bat_speed_m_s: Summary::of(swings.iter().map(|s| s.predicted_bat_speed_m_s)),
+    }
+}
+
+/// SESSION_SEGMENT_METADATA: one segment's peaks over a session.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SessionSegmentMetadata {
+    /// The segment.
+    pub segment: SegmentKind,
+    /// Peak speed, mph.
+    pub speed_mph: Option<Summary>,
+    /// Peak acceleration, m/s².
+    pub acceleration_m_s2: Option<Summary>,
+    /// Peak angular velocity, rad/s.
+    pub angular_velocity_rad_s: Option<Summary>,
+}
+
+/// SESSION_SEGMENT_METADATA per segment kind over a session's gestures.
+pub fn session_segment_metadata(gestures: &[Vec<SegmentPeaks>]) -> Vec<SessionSegmentMetadata> {
+    let mut kinds: Vec<SegmentKind> = gestures.iter().flatten().map(|p| p.segment).collect();
+    kinds.sort();
+    kinds.dedup();
+    kinds
+        .into_iter()
+        .map(|kind| {
+            let of = |f: fn(&SegmentPeaks) -> f64| {
+                Summary::of(
+                    gestures
+                        .iter()
+                        .flatten()
+                        .filter(|p| p.segment == kind)
+                        .map(f),
+                )
+            };
+            SessionSegmentMetadata {
+                segment: kind,
+                speed_mph: of(|p| p.peak_speed_mph),
+                acceleration_m_s2: of(|p| p.peak_acceleration_m_s2),
+                angular_velocity_rad_s: of(|p| p.peak_angular_velocity_rad_s),
+            }
+        })
+        .collect()
+}
+
+/// Pitching metrics over a session: (max ER, peak IR velocity, peak varus, peak IR
+/// moment, peak distraction) summaries.
+pub fn session_pitch_summary(pitches: &[PitchMetrics]) -> [Option<Summary>; 5] {
+    [
+        Summary::of(pitches.iter().map(|p| p.max_external_rotation_rad.0)),
+        Summary::of(
+            pitches
+                .iter()
+                .map(|p| p.peak_internal_rotation_velocity_rad_s.0),
+        ),
+        Summary::of(pitches.iter().map(|p| p.peak_elbow_varus_n_m.0)),
+        Summary::of(
+            pitches
+                .iter()
+                .map(|p| p.peak_shoulder_internal_rotation_n_m.0),
+        ),
+        Summary::of(pitches.iter().map(|p| p.peak_shoulder_distraction_n.0)),
+    ]
+}

@@ -1,0 +1,443 @@
+//! End to end on the simulator's pitch with the full sensor model: SD logs → decoder →
+//! calibration (true calibration, as a calibration session measures it) → the
+//! orientation smoother → every fusion mode, against the exact truth. Also the upper-arm
+//! node misplaced by up to 60° (the simulator's misplacement), before and after
+//! node-to-segment alignment. Run with `--nocapture` for every mode's figures.
+//!
+//! Node clocks are put on session time with the simulator's clock model (the stand-in
+//! for the protocol's beacon alignment) and the streams interpolated onto one 1 kHz
+//! grid.
+
+use inkine_calib::{
+    ChannelCal, NodeCalibration, NodeStream as CalibStream, Sensor, SensorCal, StreamSettings,
+    assemble_node_stream,
+};
+use inkine_frames::Orientation;
+use inkine_fusion::angles::{angle_series, wrap_pi};
+use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
+use inkine_fusion::kinetics::{FusionOutput, GestureInput, NodeStream};
+use inkine_fusion::orientation::{Settings, smooth_stream};
+use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
+use inkine_fusion::skeleton::{
+    HeldMass, JointDofs, JointKind, JointLimits, JointModel, NodePlacement, RootMount, SegmentKind,
+    SegmentModel, Skeleton,
+};
+use inkine_protocol::decode_all;
+use inkine_sim::body::Segment;
+use inkine_sim::gesture::GestureKind;
+use inkine_sim::scenario::{Scenario, Session};
+use inkine_sim::sensor::{self as sim_sensor, NodeId, NodeSensor, SensorErrors};
+use inkine_sim::skeleton::{BALL_MASS_KG, BALL_RADIUS_M};
+use inkine_sim::truth::TruthSample;
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
+const DT: f64 = 1e-3;
+/// Samples before ball release and after it in the evaluated window.
+const BEFORE: usize = 250;
+const AFTER: usize = 50;
+/// Rest around the gesture given to the smoother, s.
+const SMOOTH_MARGIN_S: f64 = 1.2;
+
+fn q_isb() -> Matrix3<f64> {
+    inkine_frames::world::isb_from_segment()
+        .to_rotation_matrix()
+        .into_inner()
+}
+
+fn node_of(segment: Segment) -> NodeId {
+    match segment {
+        Segment::Pelvis => NodeId::Waist,
+        Segment::Thorax => NodeId::Sternum,
+        Segment::UpperArm => NodeId::UpperArm,
+        Segment::Forearm => NodeId::Forearm,
+        Segment::Hand => NodeId::Hand,
+    }
+}
+
+fn kind_of(segment: Segment) -> SegmentKind {
+    match segment {
+        Segment::Pelvis => SegmentKind::Waist,
+        Segment::Thorax => SegmentKind::Chest,
+        Segment::UpperArm => SegmentKind::UpperArm,
+        Segment::Forearm => SegmentKind::Forearm,
+        Segment::Hand => SegmentKind::Hand,
+    }
+}
+
+fn orientation(m: &Matrix3<f64>) -> Orientation {
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*m))
+}
+
+/// The athlete's skeleton with the node placements; `aligned` uses each node's true
+/// orientation on its segment (after node-to-segment alignment), else the nominal one
+/// (node axes along the segment's).
+fn skeleton_of(session: &Session, aligned: bool) -> Skeleton {
+    let q = q_isb();
+    let model = &session.truth[0].model;
+    let body = &model.body;
+    let segments = Segment::ALL
+        .iter()
+        .map(|&seg| {
+            let p = body.segment(seg);
+            let placement = session.node(node_of(seg)).expect("node").placement;
+            let n2s = if aligned {
+                *placement.node_to_segment.matrix()
+            } else {
+                Matrix3::identity()
+            };
+            SegmentModel {
+                kind: kind_of(seg),
+                length_m: p.length_m,
+                mass_kg: p.mass_kg,
+                com_m: q.transpose() * p.com_m,
+                inertia_com_kg_m2: q.transpose() * p.inertia_com_kg_m2 * q,
+                distal_joint_m: q.transpose() * p.distal_joint_m,
+                node: NodePlacement {
+                    position_m: q.transpose() * placement.position_m,
+                    segment_to_node: orientation(&(n2s.transpose() * q)),
+                },
+            }
+        })
+        .collect();
+    let joint = |kind, dofs| JointModel {
+        kind,
+        dofs,
+        limits: JointLimits::none(),
+    };
+    let hand = body.segment(Segment::Hand);
+    Skeleton {
+        segments,
+        joints: vec![
+            joint(JointKind::WaistGround, JointDofs::Ball),
+            joint(JointKind::Trunk, JointDofs::Ball),
+            joint(JointKind::Shoulder, JointDofs::Ball),
+            joint(JointKind::Elbow, JointDofs::Ball),
+            joint(
+                JointKind::Wrist,
+                JointDofs::Hinge {
+                    axis_segment: -Vector3::x(),
+                },
+            ),
+        ],
+        ground_pivot_world_m: Vector3::new(0.0, body.hip_height_m, 0.0),
+        gravity_world_m_s2: model.gravity_m_s2,
+        held: Some(HeldMass {
+            segment: 4,
+            mass_kg: BALL_MASS_KG,
+            position_m: q.transpose() * Vector3::new(BALL_RADIUS_M, -1.3 * hand.length_m, 0.0),
+            inertia_kg_m2: Matrix3::identity()
+                * (0.4 * BALL_MASS_KG * BALL_RADIUS_M * BALL_RADIUS_M),
+        }),
+        root: RootMount::Free,
+    }
+}
+
+fn sim_sensor_of(sensor: Sensor) -> sim_sensor::Sensor {
+    match sensor {
+        Sensor::HighAcc => sim_sensor::Sensor::HighAcc,
+        Sensor::LowAcc => sim_sensor::Sensor::LowAcc,
+        Sensor::HighGyro => sim_sensor::Sensor::HighGyro,
+        Sensor::LowGyro => sim_sensor::Sensor::LowGyro,
+    }
+}
+
+/// The node's true calibration, offsets moved by the turn-on bias (what a calibration
+/// session at power-on measures).
+fn true_calibration(node: &NodeSensor) -> NodeCalibration {
+    let mut cal = NodeCalibration::nominal(node.node.id(), 1);
+    for sensor in Sensor::ALL {
+        let s = sim_sensor_of(sensor);
+        *cal.sensor_mut(sensor) = SensorCal {
+            axes: [0, 1, 2].map(|a| {
+                let c = node.calibration.channel(s, a);
+                let bias = if node.errors.bias {
+                    node.bias_si[s as usize][a]
+                } else {
+                    0.0
+                };
+                ChannelCal {
+                    slope_counts_per_si: c.slope_counts_per_si,
+                    offset_counts: c.offset_counts + c.slope_counts_per_si * bias,
+                    offset_sigma_counts: None,
+                }
+            }),
+            full: None,
+        };
+    }
+    cal
+}
+
+struct Case {
+    input: GestureInput,
+    truth: Vec<TruthSample>,
+}
+
+/// The full-model pitch on the session-time grid around release.
+fn full_model_pitch(session: &Session) -> Case {
+    let gt = &session.truth[0];
+    let release = gt.instants().release_s.expect("pitch");
+    let t0 = release - BEFORE as f64 * DT;
+    let n = BEFORE + AFTER;
+    let grid: Vec<f64> = (0..n).map(|k| t0 + k as f64 * DT).collect();
+    let mut nodes = Vec::new();
+    let mut corrections = Vec::new();
+    for &seg in &Segment::ALL {
+        let node = session.node(node_of(seg)).expect("node");
+        let log = session.log(node, 0.0, session.duration_s);
+        let (records, _) = decode_all(&log.image[..]).expect("decodes");
+        let stream: CalibStream = assemble_node_stream(
+            &records,
+            &true_calibration(node),
+            &StreamSettings::default(),
+        )
+        .expect("stream");
+        let times: Vec<f64> = stream
+            .samples
+            .iter()
+            .map(|s| node.clock.session_s(s.time_ms * 1000))
+            .collect();
+        let find = |t: f64| times.partition_point(|&x| x <= t).saturating_sub(1);
+        let (lo, hi) = (
+            find(t0 - SMOOTH_MARGIN_S),
+            (find(t0 + n as f64 * DT + SMOOTH_MARGIN_S) + 2).min(times.len()),
+        );
+        let q = smooth_stream(&Settings::default(), &stream, lo..hi);
+        let mut ns = NodeStream::default();
+        for (k, &t) in grid.iter().enumerate() {
+            let i = find(t).clamp(lo, hi - 2);
+            let u = ((t - times[i]) / (times[i + 1] - times[i])).clamp(0.0, 1.0);
+            let (a, b) = (&stream.samples[i], &stream.samples[i + 1]);
+            ns.specific_force_node_m_s2
+                .push(a.specific_force_m_s2.lerp(&b.specific_force_m_s2, u));
+            ns.omega_node_rad_s
+                .push(a.angular_rate_rad_s.lerp(&b.angular_rate_rad_s, u));
+            ns.orientation.push(q[i - lo].slerp(&q[i + 1 - lo], u));
+            if seg == Segment::Thorax
+                && (a.magnetic_field_node_ut.is_some() || a.compass_orientation.is_some())
+            {
+                corrections.push(k);
+            }
+        }
+        nodes.push(ns);
+    }
+    corrections.dedup();
+    let truth = grid.iter().map(|&t| gt.at(t)).collect();
+    Case {
+        input: GestureInput {
+            sample_period_s: DT,
+            nodes,
+            correction_samples: corrections,
+            release_sample: Some(BEFORE),
+        },
+        truth,
+    }
+}
+
+fn v3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+/// Per arm joint (shoulder, elbow, wrist): force and moment RMS error in % of the true
+/// peak, peak-magnitude error %, peak-time error ms; and RMS ISB angle error (shoulder,
+/// elbow, wrist), degrees.
+#[derive(Debug)]
+struct Figures {
+    force_rms_pct: [f64; 3],
+    moment_rms_pct: [f64; 3],
+    force_peak_pct: [f64; 3],
+    moment_peak_pct: [f64; 3],
+    force_peak_ms: [f64; 3],
+    moment_peak_ms: [f64; 3],
+    angle_rms_deg: [f64; 3],
+}
+
+fn peak(v: impl Iterator<Item = f64>) -> (f64, usize) {
+    v.enumerate().fold(
+        (0.0, 0),
+        |(b, bi), (i, x)| if x > b { (x, i) } else { (b, bi) },
+    )
+}
+
+fn figures(skeleton: &Skeleton, case: &Case, out: &FusionOutput) -> Figures {
+    let n = out.len();
+    let mut f = Figures {
+        force_rms_pct: [0.0; 3],
+        moment_rms_pct: [0.0; 3],
+        force_peak_pct: [0.0; 3],
+        moment_peak_pct: [0.0; 3],
+        force_peak_ms: [0.0; 3],
+        moment_peak_ms: [0.0; 3],
+        angle_rms_deg: [0.0; 3],
+    };
+    for a in 0..3 {
+        let j = 2 + a;
+        let t = 4 - j;
+        let ours_f: Vec<Vector3<f64>> = out.joints[j].force_world_n.clone();
+        let ours_m: Vec<Vector3<f64>> = out.joints[j].moment_world_n_m.clone();
+        let true_f: Vec<Vector3<f64>> = case
+            .truth
+            .iter()
+            .map(|s| v3(s.joints[t].force_world_n))
+            .collect();
+        let true_m: Vec<Vector3<f64>> = case
+            .truth
+            .iter()
+            .map(|s| v3(s.joints[t].moment_world_n_m))
+            .collect();
+        for (ours, truth, rms, pk, ms) in [
+            (
+                &ours_f,
+                &true_f,
+                &mut f.force_rms_pct[a],
+                &mut f.force_peak_pct[a],
+                &mut f.force_peak_ms[a],
+            ),
+            (
+                &ours_m,
+                &true_m,
+                &mut f.moment_rms_pct[a],
+                &mut f.moment_peak_pct[a],
+                &mut f.moment_peak_ms[a],
+            ),
+        ] {
+            let (pt, it) = peak(truth.iter().map(|v| v.norm()));
+            let (po, io) = peak(ours.iter().map(|v| v.norm()));
+            let e: f64 = ours
+                .iter()
+                .zip(truth.iter())
+                .map(|(o, t)| (o - t).norm_squared())
+                .sum::<f64>()
+                / n as f64;
+            *rms = 100.0 * e.sqrt() / pt;
+            *pk = 100.0 * (po - pt).abs() / pt;
+            *ms = (io as f64 - it as f64).abs() * DT * 1000.0;
+        }
+    }
+    let angles = angle_series(skeleton, out, inkine_fusion::skeleton::Handedness::Right);
+    let mut sq = [0.0; 3];
+    for (a, s) in angles.iter().zip(&case.truth) {
+        let pairs = [
+            (a.shoulder_yxy_rad, s.angles.shoulder_yxy_rad),
+            (a.elbow_zxy_rad, s.angles.elbow_zxy_rad),
+            (a.wrist_zxy_rad, s.angles.wrist_zxy_rad),
+        ];
+        for (i, (m, t)) in pairs.iter().enumerate() {
+            sq[i] += (0..3).map(|c| wrap_pi(m[c] - t[c]).powi(2)).sum::<f64>() / 3.0;
+        }
+    }
+    f.angle_rms_deg = sq.map(|v| (v / n as f64).sqrt().to_degrees());
+    f
+}
+
+fn all_modes(skeleton: &Skeleton, case: &Case) -> Vec<(&'static str, Figures)> {
+    let direct = fuse_direct(skeleton, &case.input, &KineticsSettings::default()).expect("fuses");
+    let mut out = vec![("direct", figures(skeleton, case, &direct))];
+    for (name, mode) in [
+        ("pose reset", RagdollMode::PoseReset),
+        ("free ragdoll", RagdollMode::Free),
+    ] {
+        let settings = RagdollSettings {
+            mode,
+            ..RagdollSettings::default()
+        };
+        let mut ragdoll = Ragdoll::new(skeleton.clone(), settings, DT).expect("builds");
+        let o = ragdoll.fuse(&case.input).expect("fuses");
+        out.push((name, figures(skeleton, case, &o)));
+    }
+    out
+}
+
+fn session(errors: SensorErrors, seed: u64) -> Session {
+    Scenario {
+        gestures: vec![GestureKind::Pitch],
+        errors,
+        seed,
+        lead_in_s: 1.5,
+        rest_s: 1.5,
+        ..Scenario::default()
+    }
+    .build()
+}
+
+#[test]
+fn full_sensor_model_pitch_every_mode() {
+    let errors = SensorErrors {
+        misplacement: false,
+        ..SensorErrors::all()
+    };
+    let s = session(errors, 7);
+    let case = full_model_pitch(&s);
+    let skeleton = skeleton_of(&s, true);
+    let results = all_modes(&skeleton, &case);
+    for (name, f) in &results {
+        eprintln!("full model, {name}: {f:?}");
+    }
+    // The best mode must hold the end-to-end thresholds on every arm joint.
+    let best = results
+        .iter()
+        .min_by(|a, b| {
+            a.1.force_rms_pct
+                .iter()
+                .sum::<f64>()
+                .total_cmp(&b.1.force_rms_pct.iter().sum::<f64>())
+        })
+        .expect("modes");
+    let f = &best.1;
+    for a in 0..3 {
+        assert!(
+            f.angle_rms_deg[a] < 3.0,
+            "{}: joint {a} angle RMS {:.2}°",
+            best.0,
+            f.angle_rms_deg[a]
+        );
+        assert!(
+            f.force_rms_pct[a] < 10.0 && f.moment_rms_pct[a] < 10.0,
+            "{}: joint {a} {f:?}",
+            best.0
+        );
+        assert!(
+            f.force_peak_pct[a] < 10.0 && f.moment_peak_pct[a] < 10.0,
+            "{}: joint {a} {f:?}",
+            best.0
+        );
+        assert!(
+            f.force_peak_ms[a] <= 3.0 && f.moment_peak_ms[a] <= 3.0,
+            "{}: joint {a} {f:?}",
+            best.0
+        );
+    }
+}
+
+#[test]
+fn misplaced_upper_arm_node_before_and_after_alignment() {
+    // Every error on, and the upper-arm node turned by the thesis' worst 60° about the
+    // humerus (the other nodes keep the simulator's ±10° misplacements).
+    let mut s = session(SensorErrors::all(), 7);
+    for node in &mut s.nodes {
+        if node.node == NodeId::UpperArm {
+            node.placement.node_to_segment =
+                Rotation3::from_axis_angle(&Vector3::y_axis(), 60f64.to_radians());
+        }
+    }
+    let twist = {
+        let p = s.node(NodeId::UpperArm).expect("node").placement;
+        Rotation3::from_matrix_unchecked(*p.node_to_segment.matrix())
+            .angle()
+            .to_degrees()
+    };
+    let case = full_model_pitch(&s);
+    let before = all_modes(&skeleton_of(&s, false), &case);
+    let after = all_modes(&skeleton_of(&s, true), &case);
+    for ((name, b), (_, a)) in before.iter().zip(&after) {
+        eprintln!("upper-arm node off by {twist:.1}°, {name}: before alignment {b:?}");
+        eprintln!("upper-arm node off by {twist:.1}°, {name}: after alignment {a:?}");
+    }
+    let (_, direct_before) = &before[0];
+    let (_, direct_after) = &after[0];
+    // Alignment removes the orientation offset from the shoulder angles...
+    assert!(direct_after.angle_rms_deg[0] < 3.0, "{direct_after:?}");
+    assert!(
+        direct_before.angle_rms_deg[0] > 2.0 * direct_after.angle_rms_deg[0],
+        "{direct_before:?}"
+    );
+}
