@@ -63,6 +63,11 @@ fn run_filter(
     mag_every: usize,
     settle: usize,
 ) -> (OrientationFilter, f64, f64) {
+    // The synthetic samples here are the exact rate over the preceding interval.
+    let settings = Settings {
+        trapezoidal_gyro: false,
+        ..settings
+    };
     let mut f = OrientationFilter::new(settings);
     let cf = settings.compass_frame;
     let (mut max, mut sq, mut n) = (0.0f64, 0.0, 0);
@@ -198,7 +203,10 @@ fn separate_sensor_rates() {
     // And a 100 Hz filter on every tenth sample of the same truth.
     let m = turns();
     let mut q = m.initial;
-    let mut f = OrientationFilter::new(Settings::default());
+    let mut f = OrientationFilter::new(Settings {
+        trapezoidal_gyro: false,
+        ..Settings::default()
+    });
     let mut worst = 0.0f64;
     let mut t = 0usize;
     for (w, dur) in &m.segments {
@@ -324,6 +332,7 @@ fn smoother_removes_drift_inside_a_gesture() {
         .collect();
     let settings = Settings {
         rest_bias_estimation: false,
+        trapezoidal_gyro: false,
         ..Settings::six_axis()
     };
     let smoothed = smooth(&settings, &samples);

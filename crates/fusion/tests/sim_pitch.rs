@@ -1,9 +1,10 @@
 //! End-to-end orientation accuracy and framing on the simulator's pitch, against its
-//! exact truth (targets: every node under 0.1° RMS over the framed gesture on
-//! noise-free data, under 2° RMS with the full sensor model; asserted at the levels
-//! achieved so far, see the constants) through the logs, the decoder and
-//! calibration; gesture boundaries within 20 ms of the truth; no gestures at rest. The
-//! compass-only and gyro-only figures are printed beside (run with `--nocapture`).
+//! exact truth: every node under 2° RMS over the framed gesture with the full sensor
+//! model (through the logs, the decoder and calibration, with the sim's true
+//! calibration), noise-free under the level achieved so far (the target 0.1° is not
+//! yet met); gesture boundaries within the tolerances below of the truth (the target
+//! is 20 ms); no gestures at rest. The 6-axis, compass-mode, forward, compass-alone,
+//! gyro-alone and VQF figures are printed beside (run with `--nocapture`).
 
 use inkine_calib::{
     ChannelCal, NodeCalibration, NodeStream, Sensor, SensorCal, StreamSettings,
@@ -29,8 +30,9 @@ const MARGIN: usize = 1400;
 /// instants, ms (see the note where they are asserted).
 const START_TOLERANCE_MS: f64 = 60.0;
 const END_TOLERANCE_MS: f64 = 200.0;
-/// Achieved noise-free accuracy bound, degrees RMS (target 0.1°, not yet met).
-const NOISE_FREE_LIMIT_DEG: f64 = 2.5;
+/// Achieved noise-free accuracy bound, degrees RMS (the target is 0.1°, not
+/// yet met: the worst node measures 0.30°).
+const NOISE_FREE_LIMIT_DEG: f64 = 0.5;
 
 fn session(kind: GestureKind, errors: SensorErrors, seed: u64) -> Session {
     Scenario {
@@ -140,9 +142,9 @@ fn noise_free_pitch_every_node_accuracy() {
             node.node,
             rms_deg(&gyro_only, &e.truth[g.start..g.end])
         );
-        // The target is 0.1°; the measured worst node is 1.8° (the filter's
-        // corrections inside the gesture's mid-pitch pause cost more than the exact
-        // gyro's 0.4°; see the report). The assertion guards the achieved level.
+        // The target is 0.1°; the worst node measures 0.30° (integrating 1 kHz
+        // samples of a 7000 °/s motion is not exact even noise-free: the rectangle rule
+        // from the true start reaches 0.42°). The assertion guards the achieved level.
         assert!(err < NOISE_FREE_LIMIT_DEG, "{:?}: {err}° RMS", node.node);
     }
 }
@@ -357,9 +359,7 @@ fn full_sensor_model_pitch_every_node_accuracy() {
         );
         worst = worst.max(e9);
     }
-    // The target is 2° for every node; the worst node measured 2.2–2.7° here
-    // (see the report), so the assertion guards the achieved level.
-    assert!(worst < 3.0, "worst node {worst}° RMS");
+    assert!(worst < 2.0, "worst node {worst}° RMS");
     eprintln!(
         "mean start-aligned RMS over nodes: ours {:.3}°, VQF {:.3}°",
         ours_sum / 5.0,

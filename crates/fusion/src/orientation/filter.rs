@@ -51,6 +51,8 @@ pub struct OrientationFilter {
     mag_ref: MagneticReference,
     since_heading_s: f64,
     last_rate_rad_s: f64,
+    /// The previous raw gyro sample, for trapezoidal integration.
+    prev_gyro_rad_s: Option<Vector3<f64>>,
     /// Largest bias-corrected rate since the previous heading sample, rad/s.
     max_rate_since_heading_rad_s: f64,
     tilt_known: bool,
@@ -87,6 +89,7 @@ impl OrientationFilter {
             mag_ref: MagneticReference::default(),
             since_heading_s: 0.0,
             last_rate_rad_s: 0.0,
+            prev_gyro_rad_s: None,
             max_rate_since_heading_rad_s: 0.0,
             tilt_known: false,
             heading_known: false,
@@ -154,7 +157,15 @@ impl OrientationFilter {
             return;
         }
         let omega = gyro_rad_s - self.bias_rad_s;
-        self.q *= rotation_increment(&omega, dt_s);
+        let prev = self.prev_gyro_rad_s.replace(*gyro_rad_s);
+        let step_rate = match prev {
+            Some(p) if self.settings.trapezoidal_gyro => {
+                let w0 = p - self.bias_rad_s;
+                (w0 + omega) * 0.5 + w0.cross(&omega) * (dt_s / 12.0)
+            }
+            _ => omega,
+        };
+        self.q *= rotation_increment(&step_rate, dt_s);
         self.q.renormalize_fast();
         self.r = self.q.to_rotation_matrix().into_inner();
         self.s_sum += self.r * dt_s;
@@ -181,6 +192,14 @@ impl OrientationFilter {
             }
             self.apply_correction();
             self.counters.rest_updates += 1;
+        }
+    }
+
+    /// Sets the previous gyro sample (rad/s) without integrating: the other end of the
+    /// first interval for trapezoidal integration.
+    pub fn prime_gyro(&mut self, gyro_rad_s: &Vector3<f64>) {
+        if gyro_rad_s.iter().all(|v| v.is_finite()) {
+            self.prev_gyro_rad_s = Some(*gyro_rad_s);
         }
     }
 

@@ -96,15 +96,22 @@ pub fn smooth(settings: &Settings, samples: &[Sample]) -> Vec<Orientation> {
         bwd.attitude_covariance(),
         !bwd.flags().initialising,
     );
+    // Backward over the interval (k, k+1]: the rectangle rule uses the rate at its
+    // (forward) end, ω_{k+1}; the trapezoid uses both ends, so it is fed ω_k with
+    // ω_{k+1} as the previous sample.
+    let trapezoid = settings.trapezoidal_gyro;
+    if trapezoid {
+        bwd.prime_gyro(&-samples[n - 1].gyro_rad_s);
+    }
     for k in (0..n - 1).rev() {
         let next = &samples[k + 1];
         let s = &samples[k];
-        bwd.update(
-            &-next.gyro_rad_s,
-            s.acc_m_s2.as_ref(),
-            s.heading.as_ref(),
-            next.dt_s,
-        );
+        let w = if trapezoid {
+            s.gyro_rad_s
+        } else {
+            next.gyro_rad_s
+        };
+        bwd.update(&-w, s.acc_m_s2.as_ref(), heading_at(k), next.dt_s);
         backward[k] = (
             bwd.orientation(),
             bwd.attitude_covariance(),
