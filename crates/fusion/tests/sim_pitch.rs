@@ -209,8 +209,17 @@ fn truth_of(node: &NodeSensor, stream: &NodeStream) -> Vec<Orientation> {
 }
 
 #[test]
-fn full_sensor_model_pitch_every_node_accuracy() {
-    let s = session(GestureKind::Pitch, SensorErrors::all(), 7);
+fn full_sensor_model_pitch_every_node_under_two_degrees() {
+    full_sensor_model(GestureKind::Pitch, 7);
+}
+
+#[test]
+fn full_sensor_model_swing_every_node_under_two_degrees() {
+    full_sensor_model(GestureKind::Swing, 8);
+}
+
+fn full_sensor_model(kind: GestureKind, seed: u64) {
+    let s = session(kind, SensorErrors::all(), seed);
     let framing = FramingSettings::default();
     let cf = CompassFrame::default();
     let mut worst = 0.0f64;
@@ -349,12 +358,12 @@ fn full_sensor_model_pitch_every_node_accuracy() {
             .collect();
         let eg = rms_deg(&gyro_only, t);
         eprintln!(
-            "full model {:?}: from the recording's start, forward 9-axis {:.3}° (start-aligned {ef_aligned:.3}°) vs VQF 9D start-aligned {ev_aligned:.3}°",
+            "{kind:?} full model {:?}: from the recording's start, forward 9-axis {:.3}° (start-aligned {ef_aligned:.3}°) vs VQF 9D start-aligned {ev_aligned:.3}°",
             node.node,
             rms_deg(&fwd0[g.start..g.end], t)
         );
         eprintln!(
-            "full model {:?}: gesture {}..{} (tol {:.2}/{:.2}); RMS smoothed 9-axis {e9:.3}°, 6-axis tilt {e6:.3}°, compass mode {ec:.3}°, forward 9-axis {ef:.3}°, compass alone {ecomp:.3}°, gyro alone {eg:.3}° (initial {e0:.3}°)",
+            "{kind:?} full model {:?}: gesture {}..{} (tol {:.2}/{:.2}); RMS smoothed 9-axis {e9:.3}°, 6-axis tilt {e6:.3}°, compass mode {ec:.3}°, forward 9-axis {ef:.3}°, compass alone {ecomp:.3}°, gyro alone {eg:.3}° (initial {e0:.3}°)",
             node.node, g.start, g.end, g.start_tolerance, g.end_tolerance
         );
         worst = worst.max(e9);
