@@ -12,10 +12,11 @@
 //! after a request, and only once 1 ms has passed.
 //!
 //! Timing model: each millisecond the tick runs first (the timer interrupt
-//! has priority), then the background until it has nothing to do or has
-//! started a card write; a write keeps the background busy for the card's
-//! write time (and until the end of any stall window covering it), while
-//! the tick carries on.
+//! has priority), then the background until it has nothing left to do. A
+//! sector write leaves the card busy for its write time (and until the end
+//! of any stall window covering it); the writer polls the card's busy state
+//! ([`BlockStore::ready`]) and holds its next block meanwhile, so radio
+//! commands are still served while the card is slow.
 
 use crate::adc::{Adc, AdcInput, AnalogChannel, Axis};
 use crate::drivers::hmc6343::{self, Heading};
@@ -243,7 +244,8 @@ pub struct SimCard {
     pub stalls_ms: Vec<(u64, u64)>,
     /// Sector writes so far.
     pub writes: u64,
-    last_write_ms: u64,
+    now_ms: u64,
+    busy_until: u64,
 }
 
 impl core::fmt::Debug for SimCard {
@@ -266,7 +268,8 @@ impl SimCard {
             write_time: None,
             stalls_ms: Vec::new(),
             writes: 0,
-            last_write_ms: 1,
+            now_ms: 0,
+            busy_until: 0,
         }
     }
 
@@ -289,15 +292,21 @@ impl SimCard {
         self
     }
 
-    fn busy_until(&self, now_ms: u64) -> u64 {
+    /// When a write issued now completes.
+    fn write_done(&mut self, index: u32) -> u64 {
+        let now = self.now_ms;
         let end = self
             .stalls_ms
             .iter()
-            .filter(|(a, b)| (*a..*b).contains(&now_ms))
+            .filter(|(a, b)| (*a..*b).contains(&now))
             .map(|&(_, b)| b)
             .max()
-            .unwrap_or(now_ms);
-        end + self.last_write_ms
+            .unwrap_or(now);
+        let t = match &mut self.write_time {
+            Some(f) => f(index),
+            None => self.write_ms,
+        };
+        end + t
     }
 }
 
@@ -307,6 +316,9 @@ pub struct OutOfRange;
 
 impl BlockStore for SimCard {
     type Error = OutOfRange;
+    fn ready(&mut self) -> bool {
+        self.now_ms >= self.busy_until
+    }
     fn capacity_blocks(&self) -> u32 {
         self.capacity
     }
@@ -320,10 +332,7 @@ impl BlockStore for SimCard {
         }
         self.sectors[i] = *block;
         self.writes += 1;
-        self.last_write_ms = match &mut self.write_time {
-            Some(f) => f(index),
-            None => self.write_ms,
-        };
+        self.busy_until = self.write_done(index);
         Ok(())
     }
     fn read_block(&mut self, index: u32, block: &mut [u8; BLOCK_LEN]) -> Result<(), OutOfRange> {
@@ -350,7 +359,6 @@ pub struct HostNode<F> {
     shared: RefCell<Shared<RING>>,
     sampler: HostSampler<F>,
     background: Background<SimCard, SimRadio<F>>,
-    background_ready_ms: u64,
     next_cmd_seq: u8,
 }
 
@@ -394,7 +402,6 @@ impl<F: SensorFeed> HostNode<F> {
             shared,
             sampler,
             background: Background::new(writer, radio),
-            background_ready_ms: 0,
             next_cmd_seq: 0,
         }
     }
@@ -468,15 +475,11 @@ impl<F: SensorFeed> HostNode<F> {
             b.now_ms
         };
         self.sampler.tick(&mut self.shared.borrow_mut());
+        self.background.writer_mut().store_mut().now_ms = now;
+        // The background runs until it has nothing left to do this
+        // millisecond; a busy card only holds back the next write.
         for _ in 0..8 {
-            if now < self.background_ready_ms {
-                break;
-            }
             let act = self.background.service(&self.shared);
-            if act.sectors_written > 0 {
-                let card = self.background.writer().store();
-                self.background_ready_ms = card.busy_until(now);
-            }
             if act == Activity::default() {
                 break;
             }
@@ -499,7 +502,7 @@ impl<F: SensorFeed> HostNode<F> {
                 && !self.background.writer().has_staged()
                 && !self.background.erasing()
                 && !self.background.transferring()
-                && self.now_ms() >= self.background_ready_ms;
+                && self.now_ms() >= self.card().busy_until;
             if idle {
                 break;
             }
@@ -510,6 +513,11 @@ impl<F: SensorFeed> HostNode<F> {
     /// The shared state (counters, configuration).
     pub fn shared(&self) -> std::cell::Ref<'_, Shared<RING>> {
         self.shared.borrow()
+    }
+
+    /// Records dropped because the card was full, by record kind code.
+    pub fn card_full_lost_by_kind(&self) -> [u32; 4] {
+        self.background.writer().full_lost_by_kind()
     }
 
     /// The card.

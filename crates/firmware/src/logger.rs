@@ -272,6 +272,13 @@ pub trait BlockStore {
     /// Sectors available to the log.
     fn capacity_blocks(&self) -> u32;
 
+    /// Whether the card can take a write now without blocking (an SD card
+    /// holds its data line low while busy programming). Stores whose writes
+    /// block until done answer `true`.
+    fn ready(&mut self) -> bool {
+        true
+    }
+
     /// Writes one sector.
     fn write_block(&mut self, index: u32, block: &[u8; BLOCK_LEN]) -> Result<(), Self::Error>;
 
@@ -293,6 +300,8 @@ pub enum WriteStep {
     },
     /// The card refused the write; the block is kept and retried.
     Failed,
+    /// The card is still busy with the previous write.
+    Busy,
 }
 
 /// The background half of the log: owns the card.
@@ -355,6 +364,9 @@ impl<S: BlockStore> Writer<S> {
     /// Takes the next queued block (through `take`, which the caller runs
     /// inside its critical section), packs it and writes it.
     pub fn step(&mut self, take: impl FnOnce(&mut PendingBlock) -> bool) -> WriteStep {
+        if !self.store.ready() {
+            return WriteStep::Busy;
+        }
         if !self.staged {
             if !take(&mut self.staging) {
                 return WriteStep::Idle;
@@ -399,9 +411,15 @@ impl<S: BlockStore> Writer<S> {
         self.store.read_block(sequence, out)
     }
 
-    /// Blanks sector `index` (one step of an erase).
-    pub fn blank(&mut self, index: u32) -> Result<(), S::Error> {
-        self.store.write_block(index, &[0u8; BLOCK_LEN])
+    /// Blanks sector `index` (one step of an erase); `Ok(false)` while the
+    /// card is busy.
+    pub fn blank(&mut self, index: u32) -> Result<bool, S::Error> {
+        if !self.store.ready() {
+            return Ok(false);
+        }
+        self.store
+            .write_block(index, &[0u8; BLOCK_LEN])
+            .map(|()| true)
     }
 
     /// Restarts at sector 0 after an erase.

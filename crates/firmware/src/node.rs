@@ -138,10 +138,15 @@ impl<S: BlockStore, R: Radio> Background<S, R> {
 
         if let Some((cursor, end)) = self.erase {
             if cursor < end {
-                if self.writer.blank(cursor).is_ok() {
-                    self.erase = Some((cursor + 1, end));
+                match self.writer.blank(cursor) {
+                    Ok(true) => {
+                        self.erase = Some((cursor + 1, end));
+                        act.sectors_written += 1;
+                    }
+                    Ok(false) => {}
+                    // Retried next round.
+                    Err(_) => act.sectors_written += 1,
                 }
-                act.sectors_written += 1;
             } else {
                 self.erase = None;
                 self.writer.restart();
@@ -174,6 +179,7 @@ impl<S: BlockStore, R: Radio> Background<S, R> {
                 s.log.count_lost(records);
             }),
             WriteStep::Failed => act.sectors_written += 1,
+            WriteStep::Busy => {}
         }
     }
 

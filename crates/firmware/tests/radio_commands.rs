@@ -403,3 +403,41 @@ fn erase_is_refused_while_sampling_then_blanks_the_log() {
         299
     );
 }
+
+#[test]
+fn commands_are_served_while_the_card_stalls() {
+    let mut n = node();
+    n.card_mut().stalls_ms.push((300, 460));
+    n.command(0, Command::StartSampling);
+    let ev = n.command(
+        350,
+        Command::MarkEvent {
+            event: EventKind::NewPlayer,
+            value: 1,
+        },
+    );
+    let stop = n.command(400, Command::StopSampling);
+    n.run_until(1000);
+    n.drain(2000);
+    let acks: Vec<(u64, u8)> = n
+        .sent()
+        .into_iter()
+        .filter_map(|(t, f)| match f {
+            Frame::Ack { cmd_seq, .. } => Some((t, cmd_seq)),
+            _ => None,
+        })
+        .collect();
+    assert!(acks.contains(&(350, ev)), "{acks:?}");
+    assert!(acks.contains(&(400, stop)), "{acks:?}");
+    // Sampling stopped on time although the card was busy, and the ring
+    // held everything meanwhile.
+    let (recs, acc) = decode_all(&n.image()[..]).unwrap();
+    assert_eq!(acc.nodes[&7].records_lost_on_node, 0);
+    assert_eq!(n.shared().records_lost(), 0);
+    let last_high = recs
+        .iter()
+        .filter(|r| matches!(r.record, Record::High(_)))
+        .map(|r| r.time_ms)
+        .max();
+    assert_eq!(last_high, Some(400));
+}
