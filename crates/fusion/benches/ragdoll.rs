@@ -118,6 +118,22 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
+    // The same without joint limits (the configuration of the accuracy tests): fewer
+    // joint rows for the solver.
+    let mut open = skeleton.clone();
+    open.set_limits_enabled(false);
+    let mut free_open = Ragdoll::new(open.clone(), RagdollSettings::default(), DT).expect("builds");
+    group.bench_function("free_ragdoll_no_limits", |b| {
+        b.iter(|| black_box(free_open.fuse(black_box(&input)).expect("fuses")))
+    });
+    let mut bare_open = Ragdoll::new(open, RagdollSettings::default(), DT).expect("builds");
+    group.bench_function("bare_rapier_1000_steps_no_limits", |b| {
+        b.iter(|| {
+            for _ in 0..1000 {
+                bare_open.step_engine();
+            }
+        })
+    });
     group.finish();
 }
 

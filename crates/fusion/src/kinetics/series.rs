@@ -98,7 +98,11 @@ pub struct FusionOutput {
 impl FusionOutput {
     /// Number of samples.
     pub fn len(&self) -> usize {
-        self.joints.first().map_or(0, |j| j.force_world_n.len())
+        self.joints
+            .first()
+            .map(|j| j.force_world_n.len())
+            .or_else(|| self.segments.iter().map(|s| s.orientation.len()).max())
+            .unwrap_or(0)
     }
 
     /// Whether it holds no samples.

@@ -67,7 +67,7 @@ pub(crate) fn de_leva_trunk(sex: Sex) -> [TableRow; 3] {
 }
 
 /// The row of an arm segment (upper arm, forearm, hand); `None` for the trunk segments
-/// (built from [`de_leva_trunk`] parts) and the bat (not a body segment).
+/// (built from de Leva's trunk parts) and the bat (not a body segment).
 pub fn table_row(table: BodyTable, sex: Sex, segment: SegmentKind) -> Option<TableRow> {
     use SegmentKind::*;
     Some(match (table, sex, segment) {

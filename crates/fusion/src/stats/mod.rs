@@ -8,7 +8,8 @@
 //! - a segment's *speed* is its CoM speed from the fused momenta, its *acceleration*
 //!   the magnitude of its node's specific force, its *angular velocity* |ω|;
 //! - *impact* is the instant of the largest drop of the hand's speed between
-//!   consecutive samples after its peak (a bat meeting a ball); without one (a free
+//!   consecutive samples after its peak (a bat meeting a ball; impact is the sample
+//!   just before the drop); without one (a free
 //!   swing, a pitch) it is the peak itself;
 //! - *efficiency* is the hand speed at impact over the peak hand speed;
 //! - the *predicted bat speed* is the speed of a point `bat_length_m` out along the
@@ -323,4 +324,63 @@ pub fn session_pitch_summary(pitches: &[PitchMetrics]) -> [Option<Summary>; 5] {
         ),
         Summary::of(pitches.iter().map(|p| p.peak_shoulder_distraction_n.0)),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinetics::{FusionMode, SegmentSeries};
+    use inkine_frames::Orientation;
+
+    /// A hand whose speed ramps to 20 m/s at sample 50, eases to 19 m/s and then loses
+    /// 7 m/s from sample 60 to 61 (a bat meeting a ball), spinning at 10 rad/s about world x.
+    fn swing() -> (Skeleton, FusionOutput) {
+        let skeleton =
+            Skeleton::pitcher(&Default::default(), Default::default(), &Default::default())
+                .unwrap();
+        let m = skeleton.segments[4].mass_kg;
+        let speed = |k: usize| match k {
+            0..=50 => 20.0 * k as f64 / 50.0,
+            51..=60 => 20.0 - 0.1 * (k - 50) as f64,
+            _ => 12.0,
+        };
+        let n = 100;
+        let mut segments = vec![SegmentSeries::default(); skeleton.len()];
+        segments[4] = SegmentSeries {
+            kind: Some(SegmentKind::Hand),
+            orientation: vec![Orientation::identity(); n],
+            linear_momentum_world_n_s: (0..n)
+                .map(|k| Vector3::new(0.0, 0.0, m * speed(k)))
+                .collect(),
+            omega_world_rad_s: vec![Vector3::new(10.0, 0.0, 0.0); n],
+            ..SegmentSeries::default()
+        };
+        let out = FusionOutput {
+            mode: FusionMode::Direct,
+            sample_period_s: 1e-3,
+            segments,
+            joints: Vec::new(),
+        };
+        (skeleton, out)
+    }
+
+    #[test]
+    fn swing_metadata_finds_peak_and_impact() {
+        let (skeleton, out) = swing();
+        // Bat along the hand's −y (down the fingers), 0.8 m: ω × r adds 8 m/s along −z.
+        let s = swing_metadata(&skeleton, &out, 0, 99, &-Vector3::y(), 0.8).unwrap();
+        assert_eq!(s.peak_index, 50);
+        assert_eq!(s.impact_index, 60);
+        // Impact is the last sample before the drop: 19 m/s.
+        assert!((s.hand_speed_at_impact_m_s - 19.0).abs() < 1e-9);
+        assert!((s.efficiency - 0.95).abs() < 1e-9);
+        let tip: f64 = (Vector3::new(0.0, 0.0, 19.0)
+            + Vector3::new(10.0, 0.0, 0.0).cross(&Vector3::new(0.0, -0.8, 0.0)))
+        .norm();
+        assert!((s.predicted_bat_speed_m_s - tip).abs() < 1e-9);
+        assert!((s.hand_percent_of_bat_speed - 100.0 * 19.0 / tip).abs() < 1e-9);
+        let session = session_metadata(&[s, s], 1e-3);
+        let d = session.duration_s.unwrap();
+        assert!((d.mean - 0.099).abs() < 1e-12 && d.sd == 0.0);
+    }
 }
