@@ -3,6 +3,7 @@
 //! world and in the proximal and distal segment frames; and the direct Newton–Euler
 //! path that computes the same loads from the filtered orientations without the engine.
 
+pub mod calibrated;
 pub mod direct;
 pub mod input;
 pub mod newton_euler;
