@@ -332,6 +332,14 @@ fn figures(skeleton: &Skeleton, case: &Case, out: &FusionOutput) -> Figures {
 fn all_modes(skeleton: &Skeleton, case: &Case) -> Vec<(&'static str, Figures)> {
     let direct = fuse_direct(skeleton, &case.input, &KineticsSettings::default()).expect("fuses");
     let mut out = vec![("direct", figures(skeleton, case, &direct))];
+    let filtered = KineticsSettings {
+        alpha_lowpass_hz: Some(200.0),
+    };
+    let direct_lp = fuse_direct(skeleton, &case.input, &filtered).expect("fuses");
+    out.push((
+        "direct, 200 Hz gyro low-pass for α",
+        figures(skeleton, case, &direct_lp),
+    ));
     for (name, mode) in [
         ("pose reset", RagdollMode::PoseReset),
         ("free ragdoll", RagdollMode::Free),
