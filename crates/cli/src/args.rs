@@ -66,6 +66,18 @@ pub enum Command {
     /// low-range records alone into CALIB_LOW_GESTURE_DATA. Running it again
     /// replaces the earlier result.
     Calibrate(CalibrateArgs),
+    /// The orientation filter on any IMU recording (CSV in, CSV out).
+    ///
+    /// Input: a header line, then one row per sample with a time column (t,
+    /// time, t_s, time_s or timestamp; or --time-col; or a fixed --rate),
+    /// gyroscope columns (gx,gy,gz or gyro_x,gyro_y,gyro_z; or --gyro-cols),
+    /// accelerometer columns (ax,ay,az or acc_x,acc_y,acc_z; or --acc-cols)
+    /// and optionally magnetometer columns (mx,my,mz or mag_x,mag_y,mag_z;
+    /// or --mag-cols), all in the sensor's own axes. Without a magnetometer
+    /// the heading is free (6-axis). Output: t_s,qw,qx,qy,qz, the
+    /// sensor-to-earth orientation (Hamilton, unit) in --frame: y-up (the
+    /// project's world: x west, y up, z north), enu or ned.
+    Orient(OrientArgs),
 }
 
 /// `inkine player ...`
@@ -357,4 +369,44 @@ pub struct SimArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `inkine orient`
+#[derive(Debug, Args)]
+pub struct OrientArgs {
+    /// The recording.
+    pub csv: PathBuf,
+    /// Write here instead of standard output.
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// Sample rate in Hz, when the file has no time column (or to ignore it).
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Name of the time column.
+    #[arg(long)]
+    pub time_col: Option<String>,
+    /// Unit of the time column: s, ms or us.
+    #[arg(long, default_value = "s")]
+    pub time_unit: String,
+    /// Gyroscope columns, x,y,z.
+    #[arg(long)]
+    pub gyro_cols: Option<String>,
+    /// Accelerometer columns, x,y,z.
+    #[arg(long)]
+    pub acc_cols: Option<String>,
+    /// Magnetometer columns, x,y,z.
+    #[arg(long)]
+    pub mag_cols: Option<String>,
+    /// Gyroscope unit: rad/s or deg/s.
+    #[arg(long, default_value = "rad/s")]
+    pub gyro_unit: String,
+    /// Accelerometer unit: m/s2 or g.
+    #[arg(long, default_value = "m/s2")]
+    pub acc_unit: String,
+    /// Magnetometer unit: uT, nT, gauss or counts (only its direction is used).
+    #[arg(long, default_value = "uT")]
+    pub mag_unit: String,
+    /// Earth frame of the result: y-up, enu or ned.
+    #[arg(long, default_value = "y-up")]
+    pub frame: String,
 }

@@ -9,6 +9,7 @@ mod args;
 mod calibrate;
 mod import;
 mod inspect;
+mod orient;
 mod output;
 mod people;
 mod simulate;
@@ -56,5 +57,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Import(a) => import::run(&db, &a),
         Command::Sim(a) => simulate::run(&a),
         Command::Calibrate(a) => calibrate::run(&db, &a),
+        Command::Orient(a) => orient::run(&a),
     }
 }
