@@ -78,6 +78,14 @@ pub enum Command {
     /// sensor-to-earth orientation (Hamilton, unit) in --frame: y-up (the
     /// project's world: x west, y up, z north), enu or ned.
     Orient(OrientArgs),
+    /// Export as CSV: any table of the database, or one gesture's samples.
+    ///
+    /// `--table NAME` writes a whole table (the thesis' names, e.g.
+    /// PLAYER_INFO, RAW_GESTURE_DATA, IMPORTED_FILE). `--gesture ID` writes
+    /// that gesture's samples of every node (or `--node N`): `--data raw`
+    /// (high range, counts), `low`, `compass`, `calib` (the calibrated
+    /// 1 kHz stream, SI) or `calib-low`.
+    Export(ExportArgs),
 }
 
 /// `inkine player ...`
@@ -409,4 +417,24 @@ pub struct OrientArgs {
     /// Earth frame of the result: y-up, enu or ned.
     #[arg(long, default_value = "y-up")]
     pub frame: String,
+}
+
+/// `inkine export`
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// A table to export whole.
+    #[arg(long, conflicts_with = "gesture")]
+    pub table: Option<String>,
+    /// A gesture to export.
+    #[arg(long)]
+    pub gesture: Option<i64>,
+    /// Only this node of the gesture.
+    #[arg(long, requires = "gesture")]
+    pub node: Option<u8>,
+    /// Which samples of the gesture: raw, low, compass, calib, calib-low.
+    #[arg(long, default_value = "raw")]
+    pub data: String,
+    /// Write here instead of standard output.
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
 }

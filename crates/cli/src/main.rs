@@ -7,6 +7,7 @@
 
 mod args;
 mod calibrate;
+mod export;
 mod import;
 mod inspect;
 mod orient;
@@ -58,5 +59,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(a) => simulate::run(&a),
         Command::Calibrate(a) => calibrate::run(&db, &a),
         Command::Orient(a) => orient::run(&a),
+        Command::Export(a) => export::run(&db, &a),
     }
 }

@@ -126,6 +126,22 @@ fn full_workflow_inspect_import_reimport() {
     assert!(err.contains("already has samples"), "{err}");
     assert_eq!(counts(&db), before);
 
+    // exports: a whole table, and one gesture's samples
+    let csv = ok(&db, &["export", "--table", "player_info"]);
+    assert!(csv.starts_with("PLAYER_SEQ_ID,FIRST_NAME"), "{csv}");
+    assert_eq!(csv.lines().count(), 2);
+    let g1 = gestures[0]["id"].to_string();
+    let raw = ok(&db, &["export", "--gesture", &g1, "--node", "1"]);
+    let rows: Vec<&str> = raw.lines().skip(1).collect();
+    assert!(!rows.is_empty());
+    assert!(rows.iter().all(|r| r.starts_with("1,")));
+    let compass = ok(&db, &["export", "--gesture", &g1, "--data", "compass"]);
+    assert!(compass.lines().count() > 2);
+    let e = fails(&db, &["export", "--table", "NO_SUCH_TABLE"]);
+    assert!(e.contains("NO_SUCH_TABLE"), "{e}");
+    let e = fails(&db, &["export", "--gesture", &g1, "--node", "7"]);
+    assert!(e.contains("no samples of node 7"), "{e}");
+
     // listing commands work on the result
     assert!(ok(&db, &["player", "list"]).contains("Sam Arm"));
     assert_eq!(
@@ -388,6 +404,11 @@ fn every_subcommand_explains_itself() {
         vec!["node", "list", "--help"],
         vec!["log", "inspect", "--help"],
         vec!["import", "--help"],
+        vec!["sim", "--help"],
+        vec!["node", "calibrate", "--help"],
+        vec!["calibrate", "--help"],
+        vec!["orient", "--help"],
+        vec!["export", "--help"],
     ] {
         let out = inkine().args(&args).output().unwrap();
         assert!(out.status.success(), "{args:?}");

@@ -112,6 +112,61 @@ impl Store {
     }
 }
 
+impl Store {
+    /// Writes a whole table as CSV (header of column names, one line per
+    /// row, NULL as an empty cell). The table must be one of the database's
+    /// own (`sqlite_master`), so no caller text reaches the SQL.
+    pub fn export_table_csv(&self, table: &str, out: &mut dyn std::io::Write) -> Result<u64> {
+        let name = self
+            .table_counts()?
+            .into_iter()
+            .map(|(n, _)| n)
+            .find(|n| n.eq_ignore_ascii_case(table))
+            .ok_or_else(|| StoreError::Invalid {
+                field: "table",
+                value: table.to_string(),
+                why: "a table of the inkine schema",
+            })?;
+        let mut stmt = self.conn.prepare(&format!("SELECT * FROM \"{name}\""))?;
+        let columns: Vec<String> = stmt.column_names().iter().map(|c| c.to_string()).collect();
+        let io = |source| StoreError::Io {
+            path: std::path::PathBuf::from(&name),
+            source,
+        };
+        writeln!(out, "{}", columns.join(",")).map_err(io)?;
+        let mut rows = stmt.query([])?;
+        let mut n = 0;
+        while let Some(row) = rows.next()? {
+            let mut line = String::new();
+            for i in 0..columns.len() {
+                if i > 0 {
+                    line.push(',');
+                }
+                use rusqlite::types::ValueRef;
+                match row.get_ref(i)? {
+                    ValueRef::Null => {}
+                    ValueRef::Integer(v) => line.push_str(&v.to_string()),
+                    ValueRef::Real(v) => line.push_str(&v.to_string()),
+                    ValueRef::Text(t) => {
+                        let t = String::from_utf8_lossy(t);
+                        if t.contains([',', '"', '\n']) {
+                            line.push('"');
+                            line.push_str(&t.replace('"', "\"\""));
+                            line.push('"');
+                        } else {
+                            line.push_str(&t);
+                        }
+                    }
+                    ValueRef::Blob(b) => line.push_str(&format!("<{} bytes>", b.len())),
+                }
+            }
+            writeln!(out, "{line}").map_err(io)?;
+            n += 1;
+        }
+        Ok(n)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -134,6 +189,29 @@ mod tests {
         let counts = store.table_counts().unwrap();
         assert!(counts.contains(&("NODE_DATA".to_string(), 1)));
         assert!(counts.iter().any(|(n, _)| n == "RAW_MAG_GESTURE_DATA"));
+    }
+
+    #[test]
+    fn tables_export_as_csv_and_unknown_names_are_refused() {
+        let store = Store::open_in_memory().unwrap();
+        store
+            .conn
+            .execute(
+                "INSERT INTO NODE_DATA (NODE_ID, NODE_NOTES) VALUES (3, 'left, \"spare\"')",
+                [],
+            )
+            .unwrap();
+        let mut out = Vec::new();
+        assert_eq!(store.export_table_csv("node_data", &mut out).unwrap(), 1);
+        let text = String::from_utf8(out).unwrap();
+        assert_eq!(
+            text,
+            "NODE_ID,HW_REV,NODE_NOTES,CALIB_MODEL_JSON,CALIBRATED_AT\n3,1,\"left, \"\"spare\"\"\",,\n"
+        );
+        assert!(matches!(
+            store.export_table_csv("NODE_DATA; DROP TABLE NODE_DATA", &mut Vec::new()),
+            Err(StoreError::Invalid { .. })
+        ));
     }
 
     #[test]
