@@ -257,6 +257,7 @@ impl RecordCursor {
         }
     }
 
+    #[cfg(feature = "std")]
     pub(crate) const fn exhausted() -> Self {
         Self {
             bit_pos: HEADER_LEN * 8,
