@@ -86,6 +86,89 @@ pub enum Command {
     /// (high range, counts), `low`, `compass`, `calib` (the calibrated
     /// 1 kHz stream, SI) or `calib-low`.
     Export(ExportArgs),
+    /// Fuse calibrated gestures into joint loads (GESTURE_PHYSICS, SWING_METADATA).
+    ///
+    /// Every gesture with calibrated samples on all five nodes (hand,
+    /// forearm, upper arm, chest, waist, as the session places them) is
+    /// rebuilt from its calibration, run through the orientation smoother
+    /// and fused on the player's skeleton: per-sample joint forces, moments
+    /// and angles into GESTURE_PHYSICS; max external rotation, peak IR
+    /// velocity, peak elbow varus and shoulder IR torques, peak distraction
+    /// and the release instant into SWING_METADATA (and per-node peaks into
+    /// SWING_SEGMENT_METADATA); their session mean, sd, min and max into
+    /// SESSION_METADATA. Running it again replaces a gesture's results. A
+    /// gesture that cannot be fused is reported and skipped; the exit code
+    /// is non-zero only if nothing could be fused.
+    Fuse(FuseArgs),
+    /// The fused statistics: one row per gesture, then each session's summary.
+    Stats(StatsArgs),
+    /// The whole pipeline on a simulated session, with no arguments.
+    ///
+    /// Simulates a 90 kg, 1.85 m right-handed pitcher throwing a few
+    /// pitches, writes the cards and the nodes' calibration models into
+    /// --out (default `inkine-demo/`), then into the database inside it
+    /// (`inkine.db`; --db is ignored): init, player, nodes, session, import,
+    /// calibrate, fuse; prints the per-pitch joint-load summary and writes
+    /// each pitch's joint loads as CSV (`pitch-N-joints.csv`).
+    Demo(DemoArgs),
+}
+
+/// How `fuse` turns the measurements into loads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FusionModeArg {
+    /// Newton–Euler on the filtered orientations and measured rates (fast).
+    Direct,
+    /// The Rapier ragdoll re-posed to the filtered orientations every step.
+    PoseReset,
+    /// The free ragdoll, re-posed at compass updates only.
+    Free,
+}
+
+impl FusionModeArg {
+    /// The name, as on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Direct => "direct",
+            Self::PoseReset => "pose-reset",
+            Self::Free => "free",
+        }
+    }
+}
+
+/// `inkine fuse`
+#[derive(Debug, Args)]
+pub struct FuseArgs {
+    /// Only this session's gestures.
+    #[arg(long)]
+    pub session: Option<i64>,
+    /// The fusion method.
+    #[arg(long, value_enum, default_value = "direct")]
+    pub mode: FusionModeArg,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `inkine stats`
+#[derive(Debug, Args)]
+pub struct StatsArgs {
+    /// Only this session.
+    #[arg(long)]
+    pub session: Option<i64>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `inkine demo`
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// The folder to write into (created).
+    #[arg(long, default_value = "inkine-demo")]
+    pub out: std::path::PathBuf,
+    /// Pitches to simulate.
+    #[arg(long, default_value_t = 5)]
+    pub pitches: usize,
 }
 
 /// `inkine player ...`

@@ -92,13 +92,16 @@ fn flag_bits(f: &inkine_calib::SampleFlags) -> u32 {
     bits
 }
 
-/// One node's gesture through the calibration: (stream rows, low rows).
-fn calibrate_gesture_node(
+/// One node's gesture rebuilt through the calibration from its stored raw
+/// samples: the calibrated 1 kHz stream (with compass and magnetometer
+/// readings, which the calibrated tables do not keep) and the base-station
+/// time of each of its samples, s. `fuse` starts from here too.
+pub fn node_stream(
     store: &Store,
     gesture: GestureId,
     node: u8,
     cal: &NodeCalibration,
-) -> anyhow::Result<(Vec<CalibSample>, Vec<CalibSample>)> {
+) -> anyhow::Result<(inkine_calib::NodeStream, Vec<f64>)> {
     let high = store.raw_imu(gesture, node, ImuRange::High)?;
     let low = store.raw_imu(gesture, node, ImuRange::Low)?;
     let compass = store.raw_compass(gesture, node)?;
@@ -161,11 +164,30 @@ fn calibrate_gesture_node(
             / (b.sample.node_time_ms - a.sample.node_time_ms) as f64;
         a.base_time_s + f * (b.base_time_s - a.base_time_s)
     };
+    let times = stream.samples.iter().map(|s| base_of(s.time_ms)).collect();
+    Ok((stream, times))
+}
+
+/// One node's gesture through the calibration: (stream rows, low rows).
+fn calibrate_gesture_node(
+    store: &Store,
+    gesture: GestureId,
+    node: u8,
+    cal: &NodeCalibration,
+) -> anyhow::Result<(Vec<CalibSample>, Vec<CalibSample>)> {
+    let (stream, times) = node_stream(store, gesture, node, cal)?;
+    let low = store.raw_imu(gesture, node, ImuRange::Low)?;
+    let imu = |s: &inkine_store::RawImuSample| ImuRecord {
+        gyro: s.gyro_counts,
+        acc: s.acc_counts,
+        timestamp_ms: s.node_time_ms as u16,
+    };
     let rows = stream
         .samples
         .iter()
-        .map(|s| CalibSample {
-            base_time_s: base_of(s.time_ms),
+        .zip(&times)
+        .map(|(s, &base_time_s)| CalibSample {
+            base_time_s,
             acc_m_s2: s.specific_force_m_s2.into(),
             gyro_rad_s: s.angular_rate_rad_s.into(),
             flags: flag_bits(&s.flags),

@@ -7,13 +7,16 @@
 
 mod args;
 mod calibrate;
+mod demo;
 mod export;
+mod fuse;
 mod import;
 mod inspect;
 mod orient;
 mod output;
 mod people;
 mod simulate;
+mod stats;
 
 use args::{Cli, Command};
 use clap::Parser;
@@ -60,5 +63,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Calibrate(a) => calibrate::run(&db, &a),
         Command::Orient(a) => orient::run(&a),
         Command::Export(a) => export::run(&db, &a),
+        Command::Fuse(a) => fuse::run(&db, &a),
+        Command::Stats(a) => stats::run(&db, &a),
+        Command::Demo(a) => demo::run(&a),
     }
 }

@@ -18,6 +18,7 @@ pub mod framing;
 pub mod import;
 pub mod model;
 mod nodes;
+pub mod physics;
 mod players;
 pub mod samples;
 pub mod schema;
@@ -28,6 +29,10 @@ pub use error::{Result, StoreError};
 pub use framing::FramingParams;
 pub use import::{ImportOutcome, ImportSummary, PreparedLog, prepare_log, prepare_log_bytes};
 pub use model::*;
+pub use physics::{
+    GestureStats, JointSample, JointSeries, Peak, PitchStats, SegmentPeakRow, SessionPitchSummary,
+    Spread,
+};
 pub use samples::ImuRange;
 
 use rusqlite::Connection;

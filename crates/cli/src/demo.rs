@@ -1,0 +1,185 @@
+//! `inkine demo`: the whole pipeline on a simulated session, with no
+//! arguments, through the same functions the subcommands run.
+
+use crate::args::{
+    CalibrateArgs, DemoArgs, ImportArgs, NodeCalibrateArgs, PlayerAdd, PlayerCommand, SessionAdd,
+    SessionCommand, SimArgs,
+};
+use crate::people::open;
+use crate::{calibrate, fuse, import, people, simulate};
+use anyhow::Context;
+use inkine_store::{GestureType, Hand, PlayerType, Store};
+use std::io::Write;
+use std::path::Path;
+
+/// Writes each fused gesture's joint loads as CSV; returns the files.
+fn write_csv(store: &Store, out: &Path, fused: &[fuse::FusedGesture]) -> anyhow::Result<usize> {
+    for f in fused {
+        let file = out.join(format!("pitch-{}-joints.csv", f.number));
+        let w = std::fs::File::create(&file).with_context(|| file.display().to_string())?;
+        let mut w = std::io::BufWriter::new(w);
+        writeln!(
+            w,
+            "joint,sample_index,base_time_s,force_x_n,force_y_n,force_z_n,torque_x_n_m,torque_y_n_m,torque_z_n_m,angle_x_rad,angle_y_rad,angle_z_rad"
+        )?;
+        for j in store.physics(f.gesture)? {
+            for s in &j.samples {
+                writeln!(
+                    w,
+                    "{},{},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.5},{:.5},{:.5}",
+                    j.joint,
+                    s.sample_index,
+                    s.base_time_s,
+                    s.force_n[0],
+                    s.force_n[1],
+                    s.force_n[2],
+                    s.torque_n_m[0],
+                    s.torque_n_m[1],
+                    s.torque_n_m[2],
+                    s.angle_rad[0],
+                    s.angle_rad[1],
+                    s.angle_rad[2]
+                )?;
+            }
+        }
+        w.flush().with_context(|| file.display().to_string())?;
+    }
+    Ok(fused.len())
+}
+
+/// `inkine demo`
+pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
+    let out = &a.out;
+    let sim = SimArgs {
+        out: out.clone(),
+        gestures: a.pitches,
+        kind: "pitch".into(),
+        mass_kg: 90.0,
+        height_m: 1.85,
+        left_handed: false,
+        seed: 1,
+        no_truth: true,
+        json: false,
+    };
+    let scenario = simulate::scenario(&sim)?;
+    println!(
+        "simulating {} pitches of a 90 kg, 1.85 m right-handed pitcher into {}",
+        a.pitches,
+        out.display()
+    );
+    let written = simulate::write(&scenario, out, false)?;
+    // a fresh database every run
+    let db = out.join("inkine.db");
+    for suffix in ["", "-wal", "-shm"] {
+        let f = out.join(format!("inkine.db{suffix}"));
+        if f.exists() {
+            std::fs::remove_file(&f).with_context(|| f.display().to_string())?;
+        }
+    }
+    people::init(&db)?;
+    people::player(
+        &db,
+        PlayerCommand::Add(PlayerAdd {
+            first: "Demo".into(),
+            last: "Pitcher".into(),
+            number: None,
+            player_type: PlayerType::Pitcher,
+            born: None,
+            age: None,
+            height_m: 1.85,
+            mass_kg: 90.0,
+            bats: Hand::Right,
+            throws: Hand::Right,
+            shoulder_pain: false,
+            shoulder_surgery: false,
+            forearm_m: None,
+            upper_arm_m: None,
+            sternum_shoulder_m: None,
+        }),
+    )?;
+    for model in &written.calibration_files {
+        let text = std::fs::read_to_string(model).with_context(|| model.display().to_string())?;
+        let cal: inkine_calib::NodeCalibration = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a node calibration", model.display()))?;
+        calibrate::node(
+            &db,
+            &NodeCalibrateArgs {
+                id: cal.node,
+                model: model.clone(),
+                hw_rev: None,
+            },
+        )?;
+    }
+    let player = open(&db)?
+        .players()?
+        .last()
+        .map(|p| p.id.0)
+        .context("the demo player was not stored")?;
+    // the simulator's node ids: 1 hand, 2 forearm, 3 upper arm, 4 sternum, 5 waist
+    people::session(
+        &db,
+        SessionCommand::Add(SessionAdd {
+            player,
+            date: "2026-12-14".into(),
+            name: "demo".into(),
+            player_type: PlayerType::Pitcher,
+            comment: "simulated by inkine demo".into(),
+            hand_node: Some(1),
+            forearm_node: Some(2),
+            upper_arm_node: Some(3),
+            chest_node: Some(4),
+            waist_node: Some(5),
+            dist_upper_arm_m: None,
+            dist_forearm_m: None,
+            dist_wrist_m: None,
+            dist_chest_waist_m: None,
+            dist_sternum_m: None,
+            bat_length_m: None,
+            dist_bat_tip_m: None,
+        }),
+    )?;
+    let session = open(&db)?
+        .sessions(None)?
+        .last()
+        .map(|s| s.id.0)
+        .context("the demo session was not stored")?;
+    import::run(
+        &db,
+        &ImportArgs {
+            session,
+            files: written.cards.iter().map(|c| c.file.clone()).collect(),
+            gesture_type: GestureType::Pitch,
+            pre_roll_s: 0.5,
+            max_len_s: 5.0,
+            json: false,
+        },
+    )?;
+    calibrate::run(
+        &db,
+        &CalibrateArgs {
+            session,
+            json: false,
+        },
+    )?;
+    let mut store = open(&db)?;
+    let fused = fuse::fuse_all(
+        &mut store,
+        Some(inkine_store::SessionId(session)),
+        crate::args::FusionModeArg::Direct,
+    )?;
+    if fused.fused.is_empty() {
+        anyhow::bail!("no pitch could be fused");
+    }
+    let csv = write_csv(&store, out, &fused.fused)?;
+    println!();
+    println!("per-pitch joint loads ({} pitches):", fused.fused.len());
+    let stats = crate::stats::collect(&store, Some(inkine_store::SessionId(session)))?;
+    crate::stats::print(&stats);
+    println!();
+    println!(
+        "database {}; joint loads of each pitch in {}/pitch-N-joints.csv ({csv} files)",
+        db.display(),
+        out.display()
+    );
+    Ok(())
+}

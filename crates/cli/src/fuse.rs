@@ -1,0 +1,507 @@
+//! `inkine fuse`: every gesture with calibrated samples on all five nodes
+//! through the orientation smoother and the kinetics, into GESTURE_PHYSICS
+//! and the statistics tables.
+//!
+//! The per-node streams are rebuilt from the stored raw samples with the
+//! node's stored calibration (the same code as `calibrate`, because the
+//! calibrated tables do not keep the compass and magnetometer readings the
+//! smoother needs for heading), put on one 1 kHz base-station grid, and
+//! fused. Reading and writing the database is sequential; the fusion of the
+//! gestures runs on every core.
+
+use crate::args::{FuseArgs, FusionModeArg};
+use crate::calibrate::node_stream;
+use crate::output::{json, progress, table};
+use crate::people::open;
+use anyhow::{Context, anyhow};
+use inkine_calib::NodeCalibration;
+use inkine_fusion::angles::angle_series;
+use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
+use inkine_fusion::kinetics::{FusionOutput, GestureInput, NodeStream};
+use inkine_fusion::orientation::{Settings, smooth_stream};
+use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
+use inkine_fusion::skeleton::{
+    Anthropometrics, BodyTable, Handedness, JointKind, SegmentKind, SessionPlacement, Skeleton,
+};
+use inkine_fusion::stats::{Summary, pitch_metrics, segment_peaks};
+use inkine_store::{
+    CalibTable, Gesture, GestureId, GestureStats, JointSample, Peak, PitchStats, SegmentPeakRow,
+    SessionId, SessionPitchSummary, Spread, Store,
+};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+const DT_S: f64 = 1e-3;
+const MPH_PER_M_S: f64 = 2.236_936_292_054_402;
+
+/// A gesture ready to fuse: its skeleton and input, and the grid's times.
+struct Prepared {
+    gesture: Gesture,
+    skeleton: Skeleton,
+    handedness: Handedness,
+    input: GestureInput,
+    nodes: Vec<u8>,
+    grid_base_s: Vec<f64>,
+}
+
+/// What one fused gesture produced.
+struct Fused {
+    joints: Vec<inkine_store::JointSeries>,
+    stats: PitchStats,
+    peaks: Vec<SegmentPeakRow>,
+}
+
+/// One fused gesture, for the summary.
+#[derive(Debug, Serialize)]
+pub struct FusedGesture {
+    /// The gesture.
+    pub gesture: GestureId,
+    /// Its session.
+    pub session: SessionId,
+    /// Its number in the session.
+    pub number: u32,
+    /// Its statistics.
+    pub stats: PitchStats,
+}
+
+/// A gesture that could not be fused, and why.
+#[derive(Debug, Serialize)]
+pub struct Skipped {
+    /// The gesture.
+    pub gesture: GestureId,
+    /// Why.
+    pub reason: String,
+}
+
+/// What `fuse` did.
+#[derive(Debug, Serialize)]
+pub struct FuseOutput {
+    /// Fused gestures.
+    pub fused: Vec<FusedGesture>,
+    /// Skipped gestures.
+    pub skipped: Vec<Skipped>,
+}
+
+/// The skeleton segments in chain order, with the store's name for each.
+const CHAIN: [(SegmentKind, inkine_store::Segment); 5] = [
+    (SegmentKind::Waist, inkine_store::Segment::Hip),
+    (SegmentKind::Chest, inkine_store::Segment::Chest),
+    (SegmentKind::UpperArm, inkine_store::Segment::UpperArm),
+    (SegmentKind::Forearm, inkine_store::Segment::Forearm),
+    (SegmentKind::Hand, inkine_store::Segment::Hand),
+];
+
+/// The player's skeleton with the session's node placement.
+fn skeleton_of(
+    store: &Store,
+    session: &inkine_store::Session,
+) -> anyhow::Result<(Skeleton, Handedness)> {
+    let player = store.player(session.info.player)?;
+    let p = &player.info;
+    let default = Anthropometrics::default();
+    // without measured lengths, the default pitcher's scaled by height
+    let scale = p.height_m / default.height_m;
+    let anthro = Anthropometrics {
+        height_m: p.height_m,
+        mass_kg: p.mass_kg,
+        upper_arm_m: p
+            .anthropometrics
+            .map_or(default.upper_arm_m * scale, |a| a.upper_arm_length_m),
+        forearm_m: p
+            .anthropometrics
+            .map_or(default.forearm_m * scale, |a| a.forearm_length_m),
+        sternum_to_shoulder_m: p
+            .anthropometrics
+            .map_or(default.sternum_to_shoulder_m * scale, |a| {
+                a.sternum_to_shoulder_m
+            }),
+        handedness: match p.pitching_hand {
+            inkine_store::Hand::Left => Handedness::Left,
+            inkine_store::Hand::Right => Handedness::Right,
+        },
+        ..default
+    };
+    let pl = &session.info.placement;
+    let d = SessionPlacement::default();
+    let placement = SessionPlacement {
+        upper_arm_to_node_m: pl.dist_upper_arm_to_node_m.unwrap_or(d.upper_arm_to_node_m),
+        forearm_to_node_m: pl.dist_forearm_to_node_m.unwrap_or(d.forearm_to_node_m),
+        wrist_to_node_m: pl.dist_wrist_to_node_m.unwrap_or(d.wrist_to_node_m),
+        sternum_to_node_m: pl.dist_sternum_to_node_m.unwrap_or(d.sternum_to_node_m),
+        chest_node_to_waist_node_m: pl
+            .dist_chest_node_to_waist_node_m
+            .unwrap_or(d.chest_node_to_waist_node_m),
+        standoff_m: d.standoff_m,
+    };
+    let skeleton = Skeleton::pitcher(&anthro, BodyTable::DeLeva, &placement)
+        .with_context(|| format!("player {}", player.id))?;
+    Ok((skeleton, anthro.handedness))
+}
+
+/// Loads one gesture's streams and builds its fusion input.
+fn prepare(
+    store: &Store,
+    gesture: &Gesture,
+    session: &inkine_store::Session,
+    models: &mut BTreeMap<u8, NodeCalibration>,
+) -> anyhow::Result<Prepared> {
+    let placed = session.info.placement.nodes();
+    let (mut skeleton, handedness) = skeleton_of(store, session)?;
+    let mut streams = Vec::new();
+    let mut nodes = Vec::new();
+    for (kind, segment) in CHAIN {
+        let node = placed
+            .iter()
+            .find(|(s, _)| *s == segment)
+            .map(|&(_, n)| n)
+            .ok_or_else(|| anyhow!("the session places no node on the {segment}"))?;
+        if !gesture.nodes.contains(&node)
+            || store
+                .calibrated(gesture.id, node, CalibTable::Stream)?
+                .is_empty()
+        {
+            anyhow::bail!(
+                "no calibrated samples of node {node} ({segment}); run `inkine calibrate`"
+            );
+        }
+        let model = match models.get(&node) {
+            Some(m) => m.clone(),
+            None => {
+                let m: NodeCalibration = store
+                    .node_model(node)?
+                    .ok_or_else(|| anyhow!("node {node} has no calibration"))?;
+                models.insert(node, m.clone());
+                m
+            }
+        };
+        let (stream, times) = node_stream(store, gesture.id, node, &model)?;
+        if stream.samples.len() < 100 {
+            anyhow::bail!("node {node}: only {} samples", stream.samples.len());
+        }
+        let i = skeleton
+            .index_of(kind)
+            .ok_or_else(|| anyhow!("skeleton without {}", kind.name()))?;
+        // The nodes' axes as worn are the segment's ISB axes (X anterior,
+        // Y proximal, Z right), then the node's measured mounting.
+        skeleton.segments[i].node.segment_to_node =
+            inkine_fusion::kinetics::calibrated::segment_to_node(&stream)
+                * inkine_fusion::frames::world::isb_from_segment();
+        streams.push((stream, times));
+        nodes.push(node);
+    }
+    // one grid on base-station time, where every node has samples
+    let t0 = streams
+        .iter()
+        .map(|(_, t)| t[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let t1 = streams
+        .iter()
+        .map(|(_, t)| t[t.len() - 1])
+        .fold(f64::INFINITY, f64::min);
+    let overlap_s = t1 - t0;
+    if overlap_s.is_nan() || overlap_s <= 0.2 {
+        anyhow::bail!("the nodes overlap for {:.3} s only", (t1 - t0).max(0.0));
+    }
+    let n = ((t1 - t0) / DT_S).floor() as usize;
+    let grid: Vec<f64> = (0..n).map(|k| t0 + k as f64 * DT_S).collect();
+    let settings = Settings::default();
+    let mut input_nodes = Vec::new();
+    let mut corrections = Vec::new();
+    for (stream, times) in &streams {
+        let q = smooth_stream(&settings, stream, 0..stream.samples.len());
+        let mut ns = NodeStream::default();
+        for (k, &t) in grid.iter().enumerate() {
+            let i = times
+                .partition_point(|&x| x <= t)
+                .saturating_sub(1)
+                .min(times.len() - 2);
+            let span = times[i + 1] - times[i];
+            let u = if span > 0.0 {
+                ((t - times[i]) / span).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (a, b) = (&stream.samples[i], &stream.samples[i + 1]);
+            ns.specific_force_node_m_s2
+                .push(a.specific_force_m_s2.lerp(&b.specific_force_m_s2, u));
+            ns.omega_node_rad_s
+                .push(a.angular_rate_rad_s.lerp(&b.angular_rate_rad_s, u));
+            ns.orientation.push(q[i].slerp(&q[i + 1], u));
+            if a.compass_orientation.is_some() || a.magnetic_field_node_ut.is_some() {
+                corrections.push(k);
+            }
+        }
+        input_nodes.push(ns);
+    }
+    corrections.sort_unstable();
+    corrections.dedup();
+    Ok(Prepared {
+        gesture: gesture.clone(),
+        skeleton,
+        handedness,
+        input: GestureInput {
+            sample_period_s: DT_S,
+            nodes: input_nodes,
+            correction_samples: corrections,
+            release_sample: None,
+        },
+        nodes,
+        grid_base_s: grid,
+    })
+}
+
+fn peak(p: (f64, usize)) -> Peak {
+    Peak {
+        value: p.0,
+        index: p.1 as u32,
+    }
+}
+
+/// Fuses one prepared gesture.
+fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fused> {
+    let out: FusionOutput = match mode {
+        FusionModeArg::Direct => fuse_direct(&p.skeleton, &p.input, &KineticsSettings::default())?,
+        FusionModeArg::PoseReset | FusionModeArg::Free => {
+            let settings = RagdollSettings {
+                mode: if mode == FusionModeArg::Free {
+                    RagdollMode::Free
+                } else {
+                    RagdollMode::PoseReset
+                },
+                ..RagdollSettings::default()
+            };
+            Ragdoll::new(p.skeleton.clone(), settings, DT_S)?.fuse(&p.input)?
+        }
+    };
+    let angles = angle_series(&p.skeleton, &out, p.handedness);
+    let metrics = pitch_metrics(&p.skeleton, &out, &angles, None)
+        .ok_or_else(|| anyhow!("too few samples for pitch statistics"))?;
+    let n = out.len().min(angles.len());
+    let joints = out
+        .joints
+        .iter()
+        .filter_map(|j| j.kind.map(|k| (k, j)))
+        .map(|(kind, j)| inkine_store::JointSeries {
+            joint: kind.name().to_string(),
+            samples: (0..n)
+                .map(|k| {
+                    let a = &angles[k];
+                    let angle = match kind {
+                        JointKind::Trunk => a.trunk_zxy_rad,
+                        JointKind::Shoulder => a.shoulder_yxy_rad,
+                        JointKind::Elbow => a.elbow_zxy_rad,
+                        JointKind::Wrist => a.wrist_zxy_rad,
+                        // the ground joint has no anatomical angle
+                        _ => [0.0; 3],
+                    };
+                    let f = j.force_world_n[k];
+                    let m = j.moment_world_n_m[k];
+                    JointSample {
+                        sample_index: k as u32,
+                        base_time_s: p.grid_base_s[k],
+                        force_n: f.into(),
+                        torque_n_m: m.into(),
+                        impulse_n_s: (f * out.sample_period_s).into(),
+                        angle_rad: angle,
+                    }
+                })
+                .collect(),
+        })
+        .collect();
+    let release = metrics.ball_release_index.min(n.saturating_sub(1));
+    let stats = PitchStats {
+        mode: mode.as_str().to_string(),
+        samples: n as u32,
+        max_external_rotation_rad: peak(metrics.max_external_rotation_rad),
+        peak_ir_velocity_rad_s: peak(metrics.peak_internal_rotation_velocity_rad_s),
+        peak_elbow_varus_n_m: peak(metrics.peak_elbow_varus_n_m),
+        peak_shoulder_ir_n_m: peak(metrics.peak_shoulder_internal_rotation_n_m),
+        peak_distraction_n: peak(metrics.peak_shoulder_distraction_n),
+        release_index: release as u32,
+        release_base_s: p.grid_base_s[release],
+    };
+    let peaks = segment_peaks(&p.skeleton, &p.input, &out)
+        .iter()
+        .map(|s| {
+            let i = CHAIN.iter().position(|(k, _)| *k == s.segment).unwrap_or(0);
+            SegmentPeakRow {
+                node: p.nodes[i],
+                segment: CHAIN[i].1.as_str().to_string(),
+                peak_acc: Peak {
+                    value: s.peak_acceleration_m_s2,
+                    index: s.peak_acceleration_index as u32,
+                },
+                peak_omega: Peak {
+                    value: s.peak_angular_velocity_rad_s,
+                    index: s.peak_angular_velocity_index as u32,
+                },
+                peak_speed_m_s: s.peak_speed_mph / MPH_PER_M_S,
+            }
+        })
+        .collect();
+    Ok(Fused {
+        joints,
+        stats,
+        peaks,
+    })
+}
+
+fn spread(s: Option<Summary>) -> Option<Spread> {
+    s.map(|s| Spread {
+        mean: s.mean,
+        sd: s.sd,
+        min: s.min,
+        max: s.max,
+    })
+}
+
+/// The session summary of the stored per-gesture statistics.
+pub fn summarise(stats: &[GestureStats]) -> SessionPitchSummary {
+    let of = |f: fn(&PitchStats) -> f64| spread(Summary::of(stats.iter().map(|g| f(&g.stats))));
+    SessionPitchSummary {
+        gestures: stats.len() as u32,
+        max_external_rotation_rad: of(|s| s.max_external_rotation_rad.value),
+        peak_ir_velocity_rad_s: of(|s| s.peak_ir_velocity_rad_s.value),
+        peak_elbow_varus_n_m: of(|s| s.peak_elbow_varus_n_m.value),
+        peak_shoulder_ir_n_m: of(|s| s.peak_shoulder_ir_n_m.value),
+        peak_distraction_n: of(|s| s.peak_distraction_n.value),
+    }
+}
+
+/// Fuses every fusable gesture (of `session`, or of every session) and
+/// stores the results; the sessions' summaries are rebuilt from what is
+/// stored. Skipped gestures are reported on stderr, one line each.
+pub fn fuse_all(
+    store: &mut Store,
+    session: Option<SessionId>,
+    mode: FusionModeArg,
+) -> anyhow::Result<FuseOutput> {
+    let sessions = match session {
+        Some(id) => vec![store.session(id)?],
+        None => store.sessions(None)?,
+    };
+    let mut models = BTreeMap::new();
+    let mut prepared = Vec::new();
+    let mut skipped = Vec::new();
+    let total: u64 = sessions
+        .iter()
+        .map(|s| store.gestures(s.id).map(|g| g.len() as u64))
+        .sum::<inkine_store::Result<u64>>()?;
+    let bar = progress(total, "fusing");
+    for s in &sessions {
+        for g in store.gestures(s.id)? {
+            match prepare(store, &g, s, &mut models) {
+                Ok(p) => prepared.push(p),
+                Err(e) => skipped.push(Skipped {
+                    gesture: g.id,
+                    reason: format!("{e:#}"),
+                }),
+            }
+        }
+    }
+    let results: Vec<(usize, anyhow::Result<Fused>)> = prepared
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let r = fuse_one(p, mode);
+            bar.inc(1);
+            (i, r)
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut fused = Vec::new();
+    for (i, r) in results {
+        let p = &prepared[i];
+        match r {
+            Ok(f) => {
+                store.replace_physics(p.gesture.id, &f.joints, &f.stats, &f.peaks)?;
+                fused.push(FusedGesture {
+                    gesture: p.gesture.id,
+                    session: p.gesture.session,
+                    number: p.gesture.number,
+                    stats: f.stats,
+                });
+            }
+            Err(e) => skipped.push(Skipped {
+                gesture: p.gesture.id,
+                reason: format!("{e:#}"),
+            }),
+        }
+    }
+    for s in &sessions {
+        let stats = store.pitch_stats(s.id)?;
+        if !stats.is_empty() {
+            store.replace_session_summary(s.id, &summarise(&stats))?;
+        }
+    }
+    skipped.sort_by_key(|s| s.gesture.0);
+    for s in &skipped {
+        eprintln!("inkine: gesture {} skipped: {}", s.gesture, s.reason);
+    }
+    Ok(FuseOutput { fused, skipped })
+}
+
+/// The per-gesture joint-load table.
+pub fn print_table(rows: &[(SessionId, u32, GestureId, &PitchStats)]) {
+    let body: Vec<Vec<String>> = rows
+        .iter()
+        .map(|(session, number, gesture, s)| {
+            vec![
+                session.to_string(),
+                number.to_string(),
+                gesture.to_string(),
+                s.mode.clone(),
+                format!("{:.1}", s.max_external_rotation_rad.value.to_degrees()),
+                format!("{:.0}", s.peak_ir_velocity_rad_s.value.to_degrees()),
+                format!("{:.1}", s.peak_elbow_varus_n_m.value),
+                format!("{:.1}", s.peak_shoulder_ir_n_m.value),
+                format!("{:.0}", s.peak_distraction_n.value),
+                format!("{:.3}", s.release_base_s),
+            ]
+        })
+        .collect();
+    table(
+        &[
+            "session",
+            "pitch",
+            "gesture",
+            "mode",
+            "max_ER_deg",
+            "peak_IR_vel_deg_s",
+            "elbow_varus_N_m",
+            "shoulder_IR_N_m",
+            "distraction_N",
+            "release_s",
+        ],
+        &body,
+    );
+}
+
+/// `inkine fuse`
+pub fn run(db: &std::path::Path, a: &FuseArgs) -> anyhow::Result<()> {
+    let mut store = open(db)?;
+    let out = fuse_all(&mut store, a.session.map(SessionId), a.mode)?;
+    if out.fused.is_empty() {
+        anyhow::bail!(
+            "nothing could be fused ({} gestures skipped)",
+            out.skipped.len()
+        );
+    }
+    if a.json {
+        return json(&out);
+    }
+    println!(
+        "{} gestures fused ({}), {} skipped",
+        out.fused.len(),
+        a.mode.as_str(),
+        out.skipped.len()
+    );
+    let rows: Vec<_> = out
+        .fused
+        .iter()
+        .map(|f| (f.session, f.number, f.gesture, &f.stats))
+        .collect();
+    print_table(&rows);
+    Ok(())
+}

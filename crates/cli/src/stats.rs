@@ -1,0 +1,93 @@
+//! `inkine stats`: the fused statistics as stored, per gesture and per
+//! session.
+
+use crate::args::StatsArgs;
+use crate::fuse::print_table;
+use crate::output::{json, table};
+use crate::people::open;
+use inkine_store::{GestureStats, SessionId, SessionPitchSummary, Spread, Store};
+use serde::Serialize;
+
+/// One session's statistics.
+#[derive(Debug, Serialize)]
+pub struct SessionStats {
+    /// The session.
+    pub session: SessionId,
+    /// Its fused gestures.
+    pub gestures: Vec<GestureStats>,
+    /// Its summary, once fused.
+    pub summary: Option<SessionPitchSummary>,
+}
+
+/// The stored statistics of `session`, or of every session.
+pub fn collect(store: &Store, session: Option<SessionId>) -> anyhow::Result<Vec<SessionStats>> {
+    let ids = match session {
+        Some(id) => vec![store.session(id)?.id],
+        None => store.sessions(None)?.into_iter().map(|s| s.id).collect(),
+    };
+    ids.into_iter()
+        .map(|id| {
+            Ok(SessionStats {
+                session: id,
+                gestures: store.pitch_stats(id)?,
+                summary: store.session_summary(id)?,
+            })
+        })
+        .collect()
+}
+
+/// Prints the per-gesture table and the session summaries.
+pub fn print(stats: &[SessionStats]) {
+    let rows: Vec<_> = stats
+        .iter()
+        .flat_map(|s| {
+            s.gestures
+                .iter()
+                .map(move |g| (s.session, g.number, g.gesture, &g.stats))
+        })
+        .collect();
+    print_table(&rows);
+    for s in stats {
+        let Some(sum) = &s.summary else { continue };
+        println!();
+        println!("session {}: {} pitches", s.session, sum.gestures);
+        let cell = |x: Option<Spread>, k: f64, digits: usize| -> Vec<String> {
+            match x {
+                Some(x) => [x.mean, x.sd, x.min, x.max]
+                    .iter()
+                    .map(|v| format!("{:.digits$}", v * k))
+                    .collect(),
+                None => vec!["-".into(); 4],
+            }
+        };
+        let deg = 1f64.to_degrees();
+        let rows: Vec<Vec<String>> = [
+            ("max ER, deg", cell(sum.max_external_rotation_rad, deg, 1)),
+            (
+                "peak IR velocity, deg/s",
+                cell(sum.peak_ir_velocity_rad_s, deg, 0),
+            ),
+            ("elbow varus, N·m", cell(sum.peak_elbow_varus_n_m, 1.0, 1)),
+            ("shoulder IR, N·m", cell(sum.peak_shoulder_ir_n_m, 1.0, 1)),
+            ("distraction, N", cell(sum.peak_distraction_n, 1.0, 0)),
+        ]
+        .into_iter()
+        .map(|(name, mut v)| {
+            v.insert(0, name.to_string());
+            v
+        })
+        .collect();
+        table(&["", "mean", "sd", "min", "max"], &rows);
+    }
+}
+
+/// `inkine stats`
+pub fn run(db: &std::path::Path, a: &StatsArgs) -> anyhow::Result<()> {
+    let store = open(db)?;
+    let stats = collect(&store, a.session.map(SessionId))?;
+    if a.json {
+        return json(&stats);
+    }
+    print(&stats);
+    Ok(())
+}

@@ -1,0 +1,384 @@
+//! Fused joint loads and pitching statistics (`GESTURE_PHYSICS`,
+//! `SWING_METADATA`, `SWING_SEGMENT_METADATA`, `SESSION_METADATA`): written
+//! by `inkine fuse`, read by `inkine stats`.
+
+use crate::error::Result;
+use crate::model::{GestureId, SessionId};
+use crate::{Store, sessions};
+use rusqlite::{OptionalExtension, params};
+use serde::{Deserialize, Serialize};
+
+/// One joint's loads and angles at one sample of a fused gesture.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct JointSample {
+    /// Sample index in the fused window.
+    pub sample_index: u32,
+    /// Base-station time, s.
+    pub base_time_s: f64,
+    /// Reaction force on the distal chain, world, N.
+    pub force_n: [f64; 3],
+    /// Net moment on the distal chain, world, N·m.
+    pub torque_n_m: [f64; 3],
+    /// Impulse of the force over the sample, world, N·s.
+    pub impulse_n_s: [f64; 3],
+    /// Joint angles (the joint's ISB sequence), rad.
+    pub angle_rad: [f64; 3],
+}
+
+/// One joint's series.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointSeries {
+    /// The joint's name (e.g. `shoulder`).
+    pub joint: String,
+    /// Its samples.
+    pub samples: Vec<JointSample>,
+}
+
+/// A peak value and the sample where it occurs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Peak {
+    /// The value (in the field's unit).
+    pub value: f64,
+    /// Sample index in the fused window.
+    pub index: u32,
+}
+
+/// The pitching statistics of one fused gesture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PitchStats {
+    /// The fusion mode that produced them (`direct`, `pose-reset`, `free`).
+    pub mode: String,
+    /// Samples fused.
+    pub samples: u32,
+    /// Maximum shoulder external rotation, rad.
+    pub max_external_rotation_rad: Peak,
+    /// Peak shoulder internal-rotation velocity, rad/s.
+    pub peak_ir_velocity_rad_s: Peak,
+    /// Peak elbow varus torque, N·m.
+    pub peak_elbow_varus_n_m: Peak,
+    /// Peak shoulder internal-rotation torque, N·m.
+    pub peak_shoulder_ir_n_m: Peak,
+    /// Peak shoulder distraction force, N.
+    pub peak_distraction_n: Peak,
+    /// Ball release: sample index.
+    pub release_index: u32,
+    /// Ball release: base-station time, s.
+    pub release_base_s: f64,
+}
+
+/// One node's peaks in a gesture (`SWING_SEGMENT_METADATA`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SegmentPeakRow {
+    /// The node.
+    pub node: u8,
+    /// Its segment (`hand`, `forearm`, `upper_arm`, `chest`, `hip`).
+    pub segment: String,
+    /// Peak specific force, m/s².
+    pub peak_acc: Peak,
+    /// Peak angular rate, rad/s.
+    pub peak_omega: Peak,
+    /// Peak segment speed, m/s.
+    pub peak_speed_m_s: f64,
+}
+
+/// A gesture's stored statistics, for `inkine stats`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GestureStats {
+    /// The gesture.
+    pub gesture: GestureId,
+    /// Its number in the session.
+    pub number: u32,
+    /// The statistics.
+    pub stats: PitchStats,
+}
+
+/// Mean, standard deviation, minimum and maximum over a session.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Spread {
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation.
+    pub sd: f64,
+    /// Minimum.
+    pub min: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+/// The session's pitching summary (`SESSION_METADATA`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionPitchSummary {
+    /// Gestures summarised.
+    pub gestures: u32,
+    /// Maximum external rotation, rad.
+    pub max_external_rotation_rad: Option<Spread>,
+    /// Peak IR velocity, rad/s.
+    pub peak_ir_velocity_rad_s: Option<Spread>,
+    /// Peak elbow varus torque, N·m.
+    pub peak_elbow_varus_n_m: Option<Spread>,
+    /// Peak shoulder IR torque, N·m.
+    pub peak_shoulder_ir_n_m: Option<Spread>,
+    /// Peak distraction force, N.
+    pub peak_distraction_n: Option<Spread>,
+}
+
+fn spread(r: &rusqlite::Row<'_>, i: usize) -> rusqlite::Result<Option<Spread>> {
+    let mean: Option<f64> = r.get(i)?;
+    Ok(match mean {
+        Some(mean) => Some(Spread {
+            mean,
+            sd: r.get::<_, Option<f64>>(i + 1)?.unwrap_or(0.0),
+            min: r.get::<_, Option<f64>>(i + 2)?.unwrap_or(mean),
+            max: r.get::<_, Option<f64>>(i + 3)?.unwrap_or(mean),
+        }),
+        None => None,
+    })
+}
+
+impl Store {
+    /// Replaces everything fused for `gesture` (its joint samples, its
+    /// statistics and its per-node peaks) in one transaction.
+    pub fn replace_physics(
+        &mut self,
+        gesture: GestureId,
+        joints: &[JointSeries],
+        stats: &PitchStats,
+        peaks: &[SegmentPeakRow],
+    ) -> Result<()> {
+        self.gesture(gesture)?;
+        let tx = self.conn.transaction()?;
+        for table in [
+            "GESTURE_PHYSICS",
+            "SWING_METADATA",
+            "SWING_SEGMENT_METADATA",
+        ] {
+            tx.execute(
+                &format!("DELETE FROM {table} WHERE PLAYER_GESTURES_SEQ_ID = ?1"),
+                [gesture.0],
+            )?;
+        }
+        {
+            let mut stmt = tx.prepare_cached(
+                "INSERT INTO GESTURE_PHYSICS (PLAYER_GESTURES_SEQ_ID, JOINT, SAMPLE_INDEX,
+                    BASE_TIME_S, FORCE_X_N, FORCE_Y_N, FORCE_Z_N, TORQUE_X_N_M, TORQUE_Y_N_M,
+                    TORQUE_Z_N_M, IMPULSE_X_N_S, IMPULSE_Y_N_S, IMPULSE_Z_N_S, ANGLE_X_RAD,
+                    ANGLE_Y_RAD, ANGLE_Z_RAD)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)",
+            )?;
+            for j in joints {
+                for s in &j.samples {
+                    stmt.execute(params![
+                        gesture.0,
+                        j.joint,
+                        s.sample_index,
+                        s.base_time_s,
+                        s.force_n[0],
+                        s.force_n[1],
+                        s.force_n[2],
+                        s.torque_n_m[0],
+                        s.torque_n_m[1],
+                        s.torque_n_m[2],
+                        s.impulse_n_s[0],
+                        s.impulse_n_s[1],
+                        s.impulse_n_s[2],
+                        s.angle_rad[0],
+                        s.angle_rad[1],
+                        s.angle_rad[2],
+                    ])?;
+                }
+            }
+        }
+        tx.execute(
+            "INSERT INTO SWING_METADATA (PLAYER_GESTURES_SEQ_ID, START_INDEX, END_INDEX,
+                FUSION_MODE, SAMPLES, MAX_EXT_ROTATION_RAD, MAX_EXT_ROTATION_INDEX,
+                PEAK_IR_VELOCITY_RAD_S, PEAK_IR_VELOCITY_INDEX, PEAK_ELBOW_VARUS_N_M,
+                PEAK_ELBOW_VARUS_INDEX, PEAK_SHOULDER_IR_N_M, PEAK_SHOULDER_IR_INDEX,
+                PEAK_DISTRACTION_N, PEAK_DISTRACTION_INDEX, RELEASE_INDEX, RELEASE_BASE_S)
+             VALUES (?1, 0, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)",
+            params![
+                gesture.0,
+                stats.samples.saturating_sub(1),
+                stats.mode,
+                stats.samples,
+                stats.max_external_rotation_rad.value,
+                stats.max_external_rotation_rad.index,
+                stats.peak_ir_velocity_rad_s.value,
+                stats.peak_ir_velocity_rad_s.index,
+                stats.peak_elbow_varus_n_m.value,
+                stats.peak_elbow_varus_n_m.index,
+                stats.peak_shoulder_ir_n_m.value,
+                stats.peak_shoulder_ir_n_m.index,
+                stats.peak_distraction_n.value,
+                stats.peak_distraction_n.index,
+                stats.release_index,
+                stats.release_base_s,
+            ],
+        )?;
+        for p in peaks {
+            tx.execute(
+                "INSERT INTO SWING_SEGMENT_METADATA (PLAYER_GESTURES_SEQ_ID, NODE_ID, SEGMENT,
+                    PEAK_ACC_INDEX, PEAK_OMEGA_INDEX, PEAK_ACC_M_S2, PEAK_OMEGA_RAD_S,
+                    PEAK_SPEED_M_S) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+                params![
+                    gesture.0,
+                    p.node,
+                    p.segment,
+                    p.peak_acc.index,
+                    p.peak_omega.index,
+                    p.peak_acc.value,
+                    p.peak_omega.value,
+                    p.peak_speed_m_s,
+                ],
+            )?;
+        }
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// The fused statistics of a session's gestures, by gesture number
+    /// (gestures not fused yet are left out).
+    pub fn pitch_stats(&self, session: SessionId) -> Result<Vec<GestureStats>> {
+        sessions::require_session(&self.conn, session)?;
+        let mut stmt = self.conn.prepare(
+            "SELECT g.PLAYER_GESTURES_SEQ_ID, g.GESTURE_NUMBER, m.FUSION_MODE, m.SAMPLES,
+                m.MAX_EXT_ROTATION_RAD, m.MAX_EXT_ROTATION_INDEX, m.PEAK_IR_VELOCITY_RAD_S,
+                m.PEAK_IR_VELOCITY_INDEX, m.PEAK_ELBOW_VARUS_N_M, m.PEAK_ELBOW_VARUS_INDEX,
+                m.PEAK_SHOULDER_IR_N_M, m.PEAK_SHOULDER_IR_INDEX, m.PEAK_DISTRACTION_N,
+                m.PEAK_DISTRACTION_INDEX, m.RELEASE_INDEX, m.RELEASE_BASE_S
+             FROM SWING_METADATA m JOIN PLAYER_GESTURES g USING (PLAYER_GESTURES_SEQ_ID)
+             WHERE g.PLAYER_SESSIONS_SEQ_ID = ?1 AND m.FUSION_MODE IS NOT NULL
+             ORDER BY g.GESTURE_NUMBER",
+        )?;
+        let rows = stmt.query_map([session.0], |r| {
+            let peak = |i: usize| -> rusqlite::Result<Peak> {
+                Ok(Peak {
+                    value: r.get(i)?,
+                    index: r.get(i + 1)?,
+                })
+            };
+            Ok(GestureStats {
+                gesture: GestureId(r.get(0)?),
+                number: r.get(1)?,
+                stats: PitchStats {
+                    mode: r.get(2)?,
+                    samples: r.get(3)?,
+                    max_external_rotation_rad: peak(4)?,
+                    peak_ir_velocity_rad_s: peak(6)?,
+                    peak_elbow_varus_n_m: peak(8)?,
+                    peak_shoulder_ir_n_m: peak(10)?,
+                    peak_distraction_n: peak(12)?,
+                    release_index: r.get(14)?,
+                    release_base_s: r.get(15)?,
+                },
+            })
+        })?;
+        Ok(rows.collect::<rusqlite::Result<_>>()?)
+    }
+
+    /// A fused gesture's joint series, by joint name then sample.
+    pub fn physics(&self, gesture: GestureId) -> Result<Vec<JointSeries>> {
+        let mut stmt = self.conn.prepare(
+            "SELECT JOINT, SAMPLE_INDEX, BASE_TIME_S, FORCE_X_N, FORCE_Y_N, FORCE_Z_N,
+                TORQUE_X_N_M, TORQUE_Y_N_M, TORQUE_Z_N_M, IMPULSE_X_N_S, IMPULSE_Y_N_S,
+                IMPULSE_Z_N_S, ANGLE_X_RAD, ANGLE_Y_RAD, ANGLE_Z_RAD
+             FROM GESTURE_PHYSICS WHERE PLAYER_GESTURES_SEQ_ID = ?1
+             ORDER BY GESTURE_PHYSICS_SEQ_ID",
+        )?;
+        let mut out: Vec<JointSeries> = Vec::new();
+        let mut rows = stmt.query([gesture.0])?;
+        while let Some(r) = rows.next()? {
+            let joint: String = r.get(0)?;
+            let v = |i: usize| -> rusqlite::Result<[f64; 3]> {
+                Ok([r.get(i)?, r.get(i + 1)?, r.get(i + 2)?])
+            };
+            let s = JointSample {
+                sample_index: r.get(1)?,
+                base_time_s: r.get(2)?,
+                force_n: v(3)?,
+                torque_n_m: v(6)?,
+                impulse_n_s: v(9)?,
+                angle_rad: v(12)?,
+            };
+            match out.last_mut() {
+                Some(last) if last.joint == joint => last.samples.push(s),
+                _ => out.push(JointSeries {
+                    joint,
+                    samples: vec![s],
+                }),
+            }
+        }
+        Ok(out)
+    }
+
+    /// Replaces the session's pitching summary.
+    pub fn replace_session_summary(
+        &mut self,
+        session: SessionId,
+        s: &SessionPitchSummary,
+    ) -> Result<()> {
+        sessions::require_session(&self.conn, session)?;
+        let tx = self.conn.transaction()?;
+        tx.execute(
+            "DELETE FROM SESSION_METADATA WHERE PLAYER_SESSIONS_SEQ_ID = ?1",
+            [session.0],
+        )?;
+        let f = |x: Option<Spread>| -> [Option<f64>; 4] {
+            match x {
+                Some(x) => [Some(x.mean), Some(x.sd), Some(x.min), Some(x.max)],
+                None => [None; 4],
+            }
+        };
+        let [a, b, c, d, e] = [
+            f(s.max_external_rotation_rad),
+            f(s.peak_ir_velocity_rad_s),
+            f(s.peak_elbow_varus_n_m),
+            f(s.peak_shoulder_ir_n_m),
+            f(s.peak_distraction_n),
+        ];
+        tx.execute(
+            "INSERT INTO SESSION_METADATA (PLAYER_SESSIONS_SEQ_ID, GESTURES,
+                MAX_ER_MEAN_RAD, MAX_ER_STD_RAD, MAX_ER_MIN_RAD, MAX_ER_MAX_RAD,
+                IR_VEL_MEAN_RAD_S, IR_VEL_STD_RAD_S, IR_VEL_MIN_RAD_S, IR_VEL_MAX_RAD_S,
+                VARUS_MEAN_N_M, VARUS_STD_N_M, VARUS_MIN_N_M, VARUS_MAX_N_M,
+                SHOULDER_IR_MEAN_N_M, SHOULDER_IR_STD_N_M, SHOULDER_IR_MIN_N_M, SHOULDER_IR_MAX_N_M,
+                DISTRACTION_MEAN_N, DISTRACTION_STD_N, DISTRACTION_MIN_N, DISTRACTION_MAX_N)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
+                ?17, ?18, ?19, ?20, ?21, ?22)",
+            params![
+                session.0, s.gestures, a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3], c[0], c[1],
+                c[2], c[3], d[0], d[1], d[2], d[3], e[0], e[1], e[2], e[3],
+            ],
+        )?;
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// The session's pitching summary, if `fuse` has written one.
+    pub fn session_summary(&self, session: SessionId) -> Result<Option<SessionPitchSummary>> {
+        sessions::require_session(&self.conn, session)?;
+        Ok(self
+            .conn
+            .query_row(
+                "SELECT GESTURES,
+                    MAX_ER_MEAN_RAD, MAX_ER_STD_RAD, MAX_ER_MIN_RAD, MAX_ER_MAX_RAD,
+                    IR_VEL_MEAN_RAD_S, IR_VEL_STD_RAD_S, IR_VEL_MIN_RAD_S, IR_VEL_MAX_RAD_S,
+                    VARUS_MEAN_N_M, VARUS_STD_N_M, VARUS_MIN_N_M, VARUS_MAX_N_M,
+                    SHOULDER_IR_MEAN_N_M, SHOULDER_IR_STD_N_M, SHOULDER_IR_MIN_N_M,
+                    SHOULDER_IR_MAX_N_M, DISTRACTION_MEAN_N, DISTRACTION_STD_N,
+                    DISTRACTION_MIN_N, DISTRACTION_MAX_N
+                 FROM SESSION_METADATA WHERE PLAYER_SESSIONS_SEQ_ID = ?1",
+                [session.0],
+                |r| {
+                    Ok(SessionPitchSummary {
+                        gestures: r.get(0)?,
+                        max_external_rotation_rad: spread(r, 1)?,
+                        peak_ir_velocity_rad_s: spread(r, 5)?,
+                        peak_elbow_varus_n_m: spread(r, 9)?,
+                        peak_shoulder_ir_n_m: spread(r, 13)?,
+                        peak_distraction_n: spread(r, 17)?,
+                    })
+                },
+            )
+            .optional()?)
+    }
+}
