@@ -93,7 +93,8 @@ pub fn scenario(a: &SimArgs) -> anyhow::Result<Scenario> {
 /// A node's true per-channel slopes and offsets as an inkine-calib model:
 /// what a perfect bench calibration of the simulated node would find (the
 /// turn-on bias and thermal drift of a session are not in it, as they are
-/// not in a real bench calibration either).
+/// not in a real bench calibration either), and the node's true mounting on
+/// its segment, as the alignment procedure measures it.
 pub fn true_calibration(n: &inkine_sim::sensor::NodeSensor) -> inkine_calib::NodeCalibration {
     use inkine_sim::sensor::Sensor as SimSensor;
     let mut cal = inkine_calib::NodeCalibration::nominal(n.node.id(), 1);
@@ -110,6 +111,11 @@ pub fn true_calibration(n: &inkine_sim::sensor::NodeSensor) -> inkine_calib::Nod
             ch.offset_counts = c.offset_counts;
         }
     }
+    // what the node-to-segment alignment procedure measures: the node's
+    // true rotation on its segment (the simulator's misplacement included)
+    cal.mounting.measured_segment_from_node = Some(nalgebra::UnitQuaternion::from_rotation_matrix(
+        &nalgebra::Rotation3::from_matrix_unchecked(*n.placement.node_to_segment.matrix()),
+    ));
     cal
 }
 
