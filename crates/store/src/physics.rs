@@ -382,3 +382,138 @@ impl Store {
             .optional()?)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{FramingParams, GestureType, NewSession, NodePlacement, PlayerType};
+
+    /// A store with one session and one (marked) gesture.
+    fn one_gesture() -> (Store, SessionId, GestureId) {
+        let mut sector = [0u8; inkine_protocol::BLOCK_LEN];
+        let mut b = inkine_protocol::BlockBuilder::new(&mut sector, 1, 0, 100);
+        b.push(&inkine_protocol::Record::Meta(
+            inkine_protocol::MetaRecord {
+                timestamp_ms: 100,
+                meta: inkine_protocol::Meta::Event {
+                    event: inkine_protocol::EventKind::NewGesture,
+                    value: 1,
+                },
+            },
+        ))
+        .unwrap();
+        for t in 100..120u16 {
+            b.push(&inkine_protocol::Record::High(inkine_protocol::ImuRecord {
+                gyro: [1, 2, 3],
+                acc: [4, 5, 6],
+                timestamp_ms: t,
+            }))
+            .unwrap();
+        }
+        b.finish();
+        let log = crate::prepare_log_bytes("one.img", &sector, &FramingParams::default()).unwrap();
+        let mut s = Store::open_in_memory().unwrap();
+        let player = s.add_player(&crate::players::tests::pitcher()).unwrap();
+        let session = s
+            .add_session(&NewSession {
+                player,
+                date: "2026-12-14".into(),
+                name: "t".into(),
+                player_type: PlayerType::Pitcher,
+                placement: NodePlacement::default(),
+            })
+            .unwrap();
+        s.commit_log(session, &log, GestureType::Pitch, &mut |_| {})
+            .unwrap();
+        let g = s.gestures(session).unwrap()[0].id;
+        (s, session, g)
+    }
+
+    fn stats(ir_n_m: f64) -> PitchStats {
+        let p = |value| Peak { value, index: 3 };
+        PitchStats {
+            mode: "direct".into(),
+            samples: 10,
+            max_external_rotation_rad: p(2.9),
+            peak_ir_velocity_rad_s: p(120.0),
+            peak_elbow_varus_n_m: p(90.0),
+            peak_shoulder_ir_n_m: p(ir_n_m),
+            peak_distraction_n: p(1000.0),
+            release_index: 7,
+            release_base_s: 1.25,
+        }
+    }
+
+    #[test]
+    fn physics_replaces_and_reads_back() {
+        let (mut s, session, g) = one_gesture();
+        let sample = |k: u32| JointSample {
+            sample_index: k,
+            base_time_s: 0.001 * f64::from(k),
+            force_n: [1.0, 2.0, 3.0],
+            torque_n_m: [4.0, 5.0, f64::from(k)],
+            impulse_n_s: [0.001, 0.002, 0.003],
+            angle_rad: [0.1, 0.2, 0.3],
+        };
+        let joints = vec![
+            JointSeries {
+                joint: "shoulder".into(),
+                samples: (0..10).map(sample).collect(),
+            },
+            JointSeries {
+                joint: "elbow".into(),
+                samples: (0..10).map(sample).collect(),
+            },
+        ];
+        let peaks = vec![SegmentPeakRow {
+            node: 1,
+            segment: "hand".into(),
+            peak_acc: Peak {
+                value: 500.0,
+                index: 4,
+            },
+            peak_omega: Peak {
+                value: 40.0,
+                index: 5,
+            },
+            peak_speed_m_s: 30.0,
+        }];
+        s.replace_physics(g, &joints, &stats(60.0), &peaks).unwrap();
+        s.replace_physics(g, &joints, &stats(70.0), &peaks).unwrap();
+        assert_eq!(s.physics(g).unwrap(), joints);
+        let back = s.pitch_stats(session).unwrap();
+        assert_eq!(back.len(), 1);
+        assert_eq!(back[0].stats, stats(70.0));
+        let count = |t: &str| {
+            s.table_counts()
+                .unwrap()
+                .into_iter()
+                .find(|(n, _)| n == t)
+                .unwrap()
+                .1
+        };
+        assert_eq!(count("GESTURE_PHYSICS"), 20);
+        assert_eq!(count("SWING_SEGMENT_METADATA"), 1);
+        assert_eq!(s.session_summary(session).unwrap(), None);
+        let summary = SessionPitchSummary {
+            gestures: 1,
+            max_external_rotation_rad: Some(Spread {
+                mean: 2.9,
+                sd: 0.0,
+                min: 2.9,
+                max: 2.9,
+            }),
+            peak_ir_velocity_rad_s: None,
+            peak_elbow_varus_n_m: None,
+            peak_shoulder_ir_n_m: None,
+            peak_distraction_n: None,
+        };
+        s.replace_session_summary(session, &summary).unwrap();
+        s.replace_session_summary(session, &summary).unwrap();
+        assert_eq!(s.session_summary(session).unwrap(), Some(summary));
+        assert!(
+            s.replace_physics(GestureId(999), &[], &stats(1.0), &[])
+                .is_err()
+        );
+    }
+}
