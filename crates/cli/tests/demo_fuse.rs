@@ -89,6 +89,55 @@ fn demo_fuses_plausible_pitches_and_fuse_is_idempotent() {
             "distraction {distraction_n} N"
         );
     }
+    // against the simulator's truth of the same session (same seed and
+    // pitch count): shoulder IR moment about the humerus (distal y),
+    // distraction along it, elbow varus about the forearm's anterior axis
+    let truth_dir = dir.path().join("truth");
+    let _ = json(
+        &db,
+        &[
+            "sim",
+            "--out",
+            truth_dir.to_str().unwrap(),
+            "--gestures",
+            &pitches.to_string(),
+            "--json",
+        ],
+    );
+    for (i, g) in gestures.iter().enumerate() {
+        let text =
+            std::fs::read_to_string(truth_dir.join(format!("truth-{:03}.csv", i + 1))).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        let (ir, dist, varus) = (
+            col("shoulder_moment_dist_y_n_m"),
+            col("shoulder_force_dist_y_n"),
+            col("elbow_moment_dist_x_n_m"),
+        );
+        let mut peak = [f64::MIN; 3];
+        for line in lines {
+            let v: Vec<&str> = line.split(',').collect();
+            for (p, c) in peak.iter_mut().zip([ir, dist, varus]) {
+                *p = p.max(v[c].parse::<f64>().unwrap());
+            }
+        }
+        let s = &g["stats"];
+        let ours = [
+            s["peak_shoulder_ir_n_m"]["value"].as_f64().unwrap(),
+            s["peak_distraction_n"]["value"].as_f64().unwrap(),
+            s["peak_elbow_varus_n_m"]["value"].as_f64().unwrap(),
+        ];
+        for ((name, t), o) in ["shoulder IR", "distraction", "elbow varus"]
+            .iter()
+            .zip(peak)
+            .zip(ours)
+        {
+            let err_pct = 100.0 * (o - t).abs() / t;
+            eprintln!("pitch {i}: {name} fused {o:.1}, truth {t:.1} ({err_pct:.1} %)");
+            assert!(err_pct < 15.0, "pitch {i}: {name} fused {o}, truth {t}");
+        }
+    }
     let summary = &stats[0]["summary"];
     assert_eq!(summary["gestures"].as_u64(), Some(pitches as u64));
 
