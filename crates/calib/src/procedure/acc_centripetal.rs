@@ -8,8 +8,8 @@
 //! the centre, so an axis pointing at the centre reads +ω²r and one
 //! pointing away reads −ω²r.
 
-use super::line_fit::{Averaged, LineCriteria, LineFit, fit_line};
-use super::samples::{RunAverage, SteadyLimits, check_finite, check_steady};
+use super::line_fit::{LineCriteria, LineFit, RunCollector, fit_line};
+use super::samples::{RunAverage, SteadyLimits, check_finite};
 use crate::error::{FitError, Sign};
 use crate::model::STANDARD_GRAVITY_M_S2;
 use std::f64::consts::PI;
@@ -92,8 +92,7 @@ pub fn fit_acc_centripetal(
     runs: &[SpinRun<'_>],
     settings: &SpinFitSettings,
 ) -> Result<LineFit, FitError> {
-    let mut averaged = Vec::with_capacity(runs.len());
-    let mut excluded = Vec::new();
+    let mut runs_in = RunCollector::default();
     for (i, r) in runs.iter().enumerate() {
         let label = format!("{what}, run {i} ({:.0} RPM at {:.3} m)", r.rpm, r.radius_m);
         if r.rpm < 0.0 || r.radius_m < 0.0 {
@@ -103,23 +102,17 @@ pub fn fit_acc_centripetal(
             });
         }
         let reference_si = check_finite(&label, r.reference_m_s2())?;
-        let stats = match check_steady(&label, r.counts, &settings.run) {
-            Err(e @ FitError::Saturated { .. }) if settings.skip_saturated_runs => {
-                excluded.push(e);
-                continue;
-            }
-            other => other?,
-        };
-        averaged.push(Averaged {
+        runs_in.push(
+            &label,
             reference_si,
-            mean_counts: stats.mean_counts,
-            sigma_counts: stats.sigma_counts,
-            samples: stats.samples_used,
-        });
+            r.counts,
+            &settings.run,
+            settings.skip_saturated_runs,
+        )?;
     }
     let mut fit = fit_line(
         what,
-        &averaged,
+        &runs_in.averaged,
         &LineCriteria {
             min_points: settings.min_runs,
             expected_sign: settings.expected_sign,
@@ -127,7 +120,7 @@ pub fn fit_acc_centripetal(
             unit: "m/s²",
         },
     )?;
-    fit.excluded = excluded;
+    fit.excluded = runs_in.excluded;
     Ok(fit)
 }
 

@@ -7,8 +7,8 @@
 //! (thesis); the drill reaches ±10000 °/s for the high range but wobbles, so
 //! its preset allows more spread and larger residuals.
 
-use super::line_fit::{Averaged, LineCriteria, LineFit, fit_line};
-use super::samples::{RunAverage, SteadyLimits, check_finite, check_steady};
+use super::line_fit::{LineCriteria, LineFit, RunCollector, fit_line};
+use super::samples::{RunAverage, SteadyLimits, check_finite};
 use crate::error::{FitError, Sign};
 use std::f64::consts::PI;
 
@@ -101,8 +101,7 @@ pub fn fit_gyro_rate(
     runs: &[RateRun<'_>],
     settings: &RateFitSettings,
 ) -> Result<LineFit, FitError> {
-    let mut averaged = Vec::with_capacity(runs.len());
-    let mut excluded = Vec::new();
+    let mut runs_in = RunCollector::default();
     for (i, r) in runs.iter().enumerate() {
         let label = format!(
             "{what}, run {i} ({:+.1} °/s)",
@@ -115,23 +114,17 @@ pub fn fit_gyro_rate(
             });
         }
         let reference_si = check_finite(&label, r.true_rate_rad_s())?;
-        let stats = match check_steady(&label, r.counts, &settings.run) {
-            Err(e @ FitError::Saturated { .. }) if settings.skip_saturated_runs => {
-                excluded.push(e);
-                continue;
-            }
-            other => other?,
-        };
-        averaged.push(Averaged {
+        runs_in.push(
+            &label,
             reference_si,
-            mean_counts: stats.mean_counts,
-            sigma_counts: stats.sigma_counts,
-            samples: stats.samples_used,
-        });
+            r.counts,
+            &settings.run,
+            settings.skip_saturated_runs,
+        )?;
     }
     let mut fit = fit_line(
         what,
-        &averaged,
+        &runs_in.averaged,
         &LineCriteria {
             min_points: settings.min_runs,
             expected_sign: settings.expected_sign,
@@ -139,7 +132,7 @@ pub fn fit_gyro_rate(
             unit: "rad/s",
         },
     )?;
-    fit.excluded = excluded;
+    fit.excluded = runs_in.excluded;
     Ok(fit)
 }
 

@@ -2,6 +2,7 @@
 //! per-run averages, its residuals, and the quality verdict every
 //! one-axis procedure reports.
 
+use super::samples::{SteadyLimits, check_steady};
 use crate::error::{FitError, Sign};
 use crate::model::ChannelCal;
 
@@ -87,6 +88,46 @@ pub struct Averaged {
     pub sigma_counts: f64,
     /// Samples.
     pub samples: usize,
+}
+
+/// The runs of a rate or drill calibration, averaged one by one; saturated
+/// runs are listed instead when the settings allow skipping them.
+#[derive(Debug, Default)]
+pub struct RunCollector {
+    /// Runs averaged so far.
+    pub averaged: Vec<Averaged>,
+    /// Saturated runs left out, with why.
+    pub excluded: Vec<FitError>,
+}
+
+impl RunCollector {
+    /// Averages one steady run against its true value, or lists it as
+    /// excluded if it is saturated and `skip_saturated` is set.
+    pub fn push(
+        &mut self,
+        label: &str,
+        reference_si: f64,
+        counts: &[u16],
+        limits: &SteadyLimits,
+        skip_saturated: bool,
+    ) -> Result<(), FitError> {
+        match check_steady(label, counts, limits) {
+            Err(e @ FitError::Saturated { .. }) if skip_saturated => {
+                self.excluded.push(e);
+                Ok(())
+            }
+            Err(e) => Err(e),
+            Ok(stats) => {
+                self.averaged.push(Averaged {
+                    reference_si,
+                    mean_counts: stats.mean_counts,
+                    sigma_counts: stats.sigma_counts,
+                    samples: stats.samples_used,
+                });
+                Ok(())
+            }
+        }
+    }
 }
 
 /// Fits the line, checks it against the criteria.
