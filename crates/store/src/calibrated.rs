@@ -145,27 +145,7 @@ mod tests {
     #[test]
     fn calibrated_rows_replace_and_read_back() {
         // a gesture needs an import: build the smallest marked log
-        let mut sector = [0u8; inkine_protocol::BLOCK_LEN];
-        let mut b = inkine_protocol::BlockBuilder::new(&mut sector, 1, 0, 100);
-        b.push(&inkine_protocol::Record::Meta(
-            inkine_protocol::MetaRecord {
-                timestamp_ms: 100,
-                meta: inkine_protocol::Meta::Event {
-                    event: inkine_protocol::EventKind::NewGesture,
-                    value: 1,
-                },
-            },
-        ))
-        .unwrap();
-        for t in 100..140u16 {
-            b.push(&inkine_protocol::Record::High(inkine_protocol::ImuRecord {
-                gyro: [1, 2, 3],
-                acc: [4, 5, 6],
-                timestamp_ms: t,
-            }))
-            .unwrap();
-        }
-        b.finish();
+        let sector = crate::test_support::marked_gesture_sector(40);
         let log = prepare_log_bytes("one.img", &sector, &FramingParams::default()).unwrap();
         let mut s = Store::open_in_memory().unwrap();
         let player = s.add_player(&crate::players::tests::pitcher()).unwrap();

@@ -23,6 +23,8 @@ mod players;
 pub mod samples;
 pub mod schema;
 mod sessions;
+#[cfg(test)]
+mod test_support;
 
 pub use calibrated::{CalibSample, CalibTable};
 pub use error::{Result, StoreError};

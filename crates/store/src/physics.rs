@@ -390,27 +390,7 @@ mod tests {
 
     /// A store with one session and one (marked) gesture.
     fn one_gesture() -> (Store, SessionId, GestureId) {
-        let mut sector = [0u8; inkine_protocol::BLOCK_LEN];
-        let mut b = inkine_protocol::BlockBuilder::new(&mut sector, 1, 0, 100);
-        b.push(&inkine_protocol::Record::Meta(
-            inkine_protocol::MetaRecord {
-                timestamp_ms: 100,
-                meta: inkine_protocol::Meta::Event {
-                    event: inkine_protocol::EventKind::NewGesture,
-                    value: 1,
-                },
-            },
-        ))
-        .unwrap();
-        for t in 100..120u16 {
-            b.push(&inkine_protocol::Record::High(inkine_protocol::ImuRecord {
-                gyro: [1, 2, 3],
-                acc: [4, 5, 6],
-                timestamp_ms: t,
-            }))
-            .unwrap();
-        }
-        b.finish();
+        let sector = crate::test_support::marked_gesture_sector(20);
         let log = crate::prepare_log_bytes("one.img", &sector, &FramingParams::default()).unwrap();
         let mut s = Store::open_in_memory().unwrap();
         let player = s.add_player(&crate::players::tests::pitcher()).unwrap();
