@@ -177,14 +177,33 @@ pub fn joint_angles(
     out
 }
 
-/// Angles at every sample of a fused gesture.
+/// The member of `angle_rad + n·2π` nearest `previous_rad`: the branch that keeps a
+/// series continuous.
+pub fn nearest_branch(angle_rad: f64, previous_rad: f64) -> f64 {
+    previous_rad + wrap_pi(angle_rad - previous_rad)
+}
+
+/// Makes a series of angles continuous in place: every sample after the first takes
+/// the branch nearest its predecessor, so that a rotation through the edge of the
+/// principal range (the clinical external rotation's −90°, a Cardan angle's ±180°)
+/// neither jumps by 2π nor shows as a spurious rate. The first sample keeps its range.
+pub fn unwrap_series(angles_rad: &mut [f64]) {
+    for k in 1..angles_rad.len() {
+        angles_rad[k] = nearest_branch(angles_rad[k], angles_rad[k - 1]);
+    }
+}
+
+/// Angles at every sample of a fused gesture. Per instant they are those of
+/// [`joint_angles`]; over the series the clinical shoulder external rotation is made
+/// continuous ([`unwrap_series`]): it is the angle pitchers' rates are taken from, and
+/// an internal rotation past −90° (or a layback past 270°) would otherwise wrap by 360°.
 pub fn angle_series(
     skeleton: &Skeleton,
     output: &FusionOutput,
     handedness: Handedness,
 ) -> Vec<JointAngles> {
     let mut q = Vec::with_capacity(output.segments.len());
-    (0..output.len())
+    let mut out: Vec<JointAngles> = (0..output.len())
         .map(|k| {
             q.clear();
             q.extend(output.segments.iter().map(|s| {
@@ -195,7 +214,13 @@ pub fn angle_series(
             }));
             joint_angles(skeleton, &q, handedness)
         })
-        .collect()
+        .collect();
+    for k in 1..out.len() {
+        let previous = out[k - 1].shoulder_external_rotation_rad;
+        let a = &mut out[k].shoulder_external_rotation_rad;
+        *a = nearest_branch(*a, previous);
+    }
+    out
 }
 
 #[cfg(test)]
@@ -233,6 +258,16 @@ mod tests {
         assert!(a.wrist_zxy_rad.iter().all(|v| v.abs() < 1e-12));
         // Forearm tip points forward (+z).
         assert!(((flex * Vector3::new(0.0, -1.0, 0.0)) - Vector3::z()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn unwrapping_takes_the_nearest_branch() {
+        let mut a = [3.0, -3.0, -2.5, 2.9, 0.1];
+        unwrap_series(&mut a);
+        let expected = [3.0, TAU - 3.0, TAU - 2.5, 2.9, 0.1];
+        for (x, e) in a.iter().zip(expected) {
+            assert!((x - e).abs() < 1e-12, "{a:?}");
+        }
     }
 
     #[test]

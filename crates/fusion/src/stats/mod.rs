@@ -21,7 +21,7 @@ pub use summary::Summary;
 
 use nalgebra::Vector3;
 
-use crate::angles::JointAngles;
+use crate::angles::{JointAngles, wrap_pi};
 use crate::kinetics::{FusionOutput, GestureInput};
 use crate::skeleton::{JointKind, SegmentKind, Skeleton};
 
@@ -217,9 +217,11 @@ pub fn pitch_metrics(
         .take(n)
         .map(|a| a.shoulder_external_rotation_rad)
         .collect();
+    // The difference is taken on the nearest branch, so that a series that still wraps
+    // (angles not from `angle_series`) gives no spurious rate either.
     let ir_velocity = (0..n).map(|k| {
         let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-        -(er[b] - er[a]) / ((b - a) as f64 * dt)
+        -wrap_pi(er[b] - er[a]) / ((b - a) as f64 * dt)
     });
     let y_h = |k: usize| out.segments[ua].orientation[k] * Vector3::y();
     let z_f = |k: usize| out.segments[fa].orientation[k] * Vector3::z();
@@ -362,6 +364,93 @@ mod tests {
             joints: Vec::new(),
         };
         (skeleton, out)
+    }
+
+    /// The right humerus abducted 90° in a still chest, rotating about its long axis
+    /// from 30° of external rotation through 150° of internal rotation at `rate` rad/s: the
+    /// clinical angle crosses the −90° edge of its principal range.
+    fn internal_rotation_through_the_wrap(rate: f64) -> (Skeleton, FusionOutput) {
+        let skeleton =
+            Skeleton::pitcher(&Default::default(), Default::default(), &Default::default())
+                .unwrap();
+        let dt = 1e-3;
+        let n = ((180f64.to_radians() / rate) / dt) as usize + 1;
+        let q = crate::frames::world::isb_from_segment();
+        let humerus = |k: usize| {
+            let er = 30f64.to_radians() - rate * k as f64 * dt;
+            // ISB chest axes: humerus down axis along +Z (abducted), its X axis at `er`
+            // from anterior toward up.
+            let x_h = Vector3::new(er.cos(), er.sin(), 0.0);
+            let y_h = -Vector3::z();
+            let r = nalgebra::Matrix3::from_columns(&[x_h, y_h, x_h.cross(&y_h)]);
+            let r = nalgebra::Rotation3::from_matrix_unchecked(r);
+            q.inverse() * Orientation::from_rotation_matrix(&r) * q
+        };
+        let mut segments = vec![SegmentSeries::default(); skeleton.len()];
+        for (i, s) in segments.iter_mut().enumerate() {
+            s.kind = Some(skeleton.segments[i].kind);
+            s.orientation = (0..n)
+                .map(|k| {
+                    if i >= 2 {
+                        humerus(k)
+                    } else {
+                        Orientation::identity()
+                    }
+                })
+                .collect();
+            s.linear_momentum_world_n_s = vec![Vector3::zeros(); n];
+        }
+        let joints = skeleton
+            .joints
+            .iter()
+            .map(|j| crate::kinetics::JointSeries {
+                kind: Some(j.kind),
+                force_world_n: vec![Vector3::zeros(); n],
+                moment_world_n_m: vec![Vector3::zeros(); n],
+                ..Default::default()
+            })
+            .collect();
+        let out = FusionOutput {
+            mode: FusionMode::Direct,
+            sample_period_s: dt,
+            segments,
+            joints,
+        };
+        (skeleton, out)
+    }
+
+    #[test]
+    fn internal_rotation_velocity_is_continuous_through_the_wrap() {
+        let rate = 100.0;
+        let (skeleton, out) = internal_rotation_through_the_wrap(rate);
+        let angles =
+            crate::angles::angle_series(&skeleton, &out, crate::skeleton::Handedness::Right);
+        // The series passes −90° without a jump and ends at −150°.
+        for w in angles.windows(2) {
+            let step = w[1].shoulder_external_rotation_rad - w[0].shoulder_external_rotation_rad;
+            assert!((step + rate * 1e-3).abs() < 1e-6, "step {step}");
+        }
+        let last = angles.last().unwrap().shoulder_external_rotation_rad;
+        let expected = 30f64.to_radians() - rate * (angles.len() - 1) as f64 * 1e-3;
+        assert!(expected < -140f64.to_radians());
+        assert!(
+            (last - expected).abs() < 1e-9,
+            "ends at {}°",
+            last.to_degrees()
+        );
+        let m = pitch_metrics(&skeleton, &out, &angles, None).unwrap();
+        let (v, _) = m.peak_internal_rotation_velocity_rad_s;
+        assert!((v - rate).abs() < 1e-3 * rate, "peak IR velocity {v} rad/s");
+        assert!((m.max_external_rotation_rad.0.to_degrees() - 30.0).abs() < 1e-6);
+        // The per-instant angles still wrap: the metrics hold on those too.
+        let mut wrapped = angles.clone();
+        for a in &mut wrapped {
+            if a.shoulder_external_rotation_rad <= -core::f64::consts::FRAC_PI_2 {
+                a.shoulder_external_rotation_rad += core::f64::consts::TAU;
+            }
+        }
+        let m = pitch_metrics(&skeleton, &out, &wrapped, None).unwrap();
+        assert!((m.peak_internal_rotation_velocity_rad_s.0 - rate).abs() < 1e-3 * rate);
     }
 
     #[test]
