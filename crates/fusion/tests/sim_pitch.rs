@@ -1,8 +1,7 @@
 //! End-to-end orientation accuracy and framing on the simulator's pitch, against its
 //! exact truth: every node under 2° RMS over the framed gesture with the full sensor
 //! model (through the logs, the decoder and calibration, with the sim's true
-//! calibration), noise-free under the level achieved so far (the target 0.1° is not
-//! yet met); gesture boundaries within the tolerances below of the truth (the target
+//! calibration), noise-free under 0.1°; gesture boundaries within the tolerances below of the truth (the target
 //! is 20 ms); no gestures at rest. The 6-axis, compass-mode, forward, compass-alone,
 //! gyro-alone and VQF figures are printed beside (run with `--nocapture`).
 
@@ -30,9 +29,9 @@ const MARGIN: usize = 1400;
 /// instants, ms (see the note where they are asserted).
 const START_TOLERANCE_MS: f64 = 60.0;
 const END_TOLERANCE_MS: f64 = 200.0;
-/// Achieved noise-free accuracy bound, degrees RMS (the target is 0.1°, not
-/// yet met: the worst node measures 0.30°).
-const NOISE_FREE_LIMIT_DEG: f64 = 0.5;
+/// Noise-free accuracy bound, degrees RMS (the target; the worst node
+/// measures 0.03°).
+const NOISE_FREE_LIMIT_DEG: f64 = 0.1;
 
 fn session(kind: GestureKind, errors: SensorErrors, seed: u64) -> Session {
     Scenario {
@@ -142,9 +141,12 @@ fn noise_free_pitch_every_node_accuracy() {
             node.node,
             rms_deg(&gyro_only, &e.truth[g.start..g.end])
         );
-        // The target is 0.1°; the worst node measures 0.30° (integrating 1 kHz
-        // samples of a 7000 °/s motion is not exact even noise-free: the rectangle rule
-        // from the true start reaches 0.42°). The assertion guards the achieved level.
+        // The sim's gyro samples are instantaneous rates: the filter's trapezoid and
+        // coning step integrates them to 0.02–0.04° over the pitch, where the
+        // rectangle rule above reaches 0.42°. What was left (0.22–0.30°) was gravity
+        // updates during slow motion, whose horizontal acceleration the |f| gate
+        // cannot see; the smoother now takes gravity only where the node is
+        // quasi-static on both sides of the sample.
         assert!(err < NOISE_FREE_LIMIT_DEG, "{:?}: {err}° RMS", node.node);
     }
 }

@@ -203,6 +203,14 @@ impl OrientationFilter {
         }
     }
 
+    /// Marks the current accelerometer window as taken during motion: it will not be
+    /// used for a gravity update (as if it had failed the high-g gate). For callers
+    /// that know more than the filter can, e.g. the smoother's two-sided
+    /// quasi-static test.
+    pub fn refuse_gravity_window(&mut self) {
+        self.acc_in_gate = false;
+    }
+
     /// Adds one accelerometer sample (specific force, m/s², node axes). A gravity
     /// update runs when the window ([`Settings::acc_window_s`]) is complete.
     pub fn update_acc(&mut self, acc_m_s2: &Vector3<f64>) {

@@ -86,6 +86,16 @@ pub struct Settings {
     /// After this long with every magnetometer sample rejected, the reference is reset
     /// to the current field (the environment changed, not a transient). Default 20 s.
     pub mag_reject_timeout_s: f64,
+    /// Offline smoothing only: the accelerometer corrects tilt only where the node is
+    /// quasi-static over a window of this length centred on the sample, s (mean raw
+    /// rate below [`Settings::rest_max_rate_rad_s`], per-axis spreads of the gyro and
+    /// accelerometer below [`Settings::rest_gyro_std_rad_s`] and
+    /// [`Settings::rest_acc_std_m_s2`]). Between such stretches both passes run on the
+    /// gyro and the heading reference: a 1 % horizontal acceleration, which the |f|
+    /// gate cannot see (|f| grows only by its square), tilts the measured gravity by
+    /// 0.6°; a window long enough to see such a push start and stop catches it.
+    /// Zero keeps the online filter's gates alone. Default 0.3 s.
+    pub smoother_static_window_s: f64,
     /// Rest detection: window length, s. Default 0.5 s.
     pub rest_window_s: f64,
     /// Rest detection: the mean raw gyro must be below this, rad/s. Default 0.15 rad/s
@@ -129,6 +139,7 @@ impl Default for Settings {
             mag_norm_gate: 0.1,
             mag_dip_gate_rad: 10f64.to_radians(),
             mag_reject_timeout_s: 20.0,
+            smoother_static_window_s: 0.3,
             rest_window_s: 0.5,
             rest_max_rate_rad_s: 0.15,
             rest_gyro_std_rad_s: 0.02,
