@@ -1,8 +1,8 @@
 //! Calibration sessions through the same sensor model: static ±1 g / 0 g
 //! poses per axis, turntable runs with a tachometer over N reflective
 //! stripes, electric-drill runs up to ±10000 °/s and ~100 g with wobble, and
-//! the static node-to-segment alignment pose (standing, arm flat against
-//! the side). Each recording carries its known reference values; the true
+//! the static node-to-segment alignment poses (standing with the arm flat
+//! against a wall, or lying face down with the hands flat on the ground). Each recording carries its known reference values; the true
 //! parameters are the node's [`NodeSensor::calibration`].
 
 use crate::log::{LogConfig, NodeLog, write_node_log};
@@ -350,10 +350,48 @@ pub fn drill(node: &NodeSensor, step_s: f64, radius_m: f64) -> CalibrationRecord
     record(node, "drill", steps)
 }
 
-/// The alignment pose: standing, arms flat against the sides (every segment
-/// in its neutral ISB orientation, facing world +z).
+/// The two static node-to-segment alignment poses of the thesis (§5):
+/// the segments' orientations in them are known, so each node's offset on
+/// its segment follows from what its accelerometer and compass read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+pub enum AlignmentPose {
+    /// Standing, facing world +z, the arm flat at the side against a wall:
+    /// every segment in its neutral ISB orientation.
+    #[default]
+    Standing,
+    /// Lying face down with the head toward world +z, the arms along the
+    /// sides and the hands flat on the ground: the anatomical pose rotated
+    /// so that every segment's anterior X points down and its Y (toward the
+    /// head) forward.
+    Lying,
+}
+
+impl AlignmentPose {
+    /// The segment-to-world rotation shared by every segment in the pose.
+    pub fn segment_to_world(self) -> Rot3 {
+        match self {
+            AlignmentPose::Standing => crate::skeleton::pelvis_neutral(),
+            // Columns: segment X → world −y, Y → world +z, Z → world −x.
+            AlignmentPose::Lying => Rot3::from_matrix_unchecked(nalgebra::Matrix3::new(
+                0.0, 0.0, -1.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+            )),
+        }
+    }
+
+    /// The segment axis that points up (0, 1, 2 = X, Y, Z) and its sign.
+    fn up_axis(self) -> (usize, f64) {
+        match self {
+            AlignmentPose::Standing => (1, 1.0),
+            AlignmentPose::Lying => (0, -1.0),
+        }
+    }
+}
+
+/// A recording of an alignment pose.
 #[derive(Debug, Clone)]
 pub struct AlignmentRecording {
+    /// Which pose.
+    pub pose: AlignmentPose,
     /// True segment orientations, body-to-world `[w, x, y, z]`, in
     /// [`crate::body::Segment::ALL`] order.
     pub segment_quat_wxyz: [[f64; 4]; 5],
@@ -363,10 +401,26 @@ pub struct AlignmentRecording {
     pub node_to_segment_wxyz: Vec<[f64; 4]>,
 }
 
-/// Records `duration_s` of the standing alignment pose for every node of a
-/// session.
+/// Records `duration_s` of the standing alignment pose (arm flat at the
+/// side against a wall) for every node of a session.
 pub fn alignment_pose(session: &Session, duration_s: f64) -> AlignmentRecording {
-    let rot = crate::skeleton::pelvis_neutral();
+    alignment_pose_in(session, AlignmentPose::Standing, duration_s)
+}
+
+/// Records `duration_s` of the lying alignment pose (face down, hands flat
+/// on the ground) for every node of a session.
+pub fn alignment_pose_lying(session: &Session, duration_s: f64) -> AlignmentRecording {
+    alignment_pose_in(session, AlignmentPose::Lying, duration_s)
+}
+
+/// Records `duration_s` of `pose` for every node of a session.
+pub fn alignment_pose_in(
+    session: &Session,
+    pose: AlignmentPose,
+    duration_s: f64,
+) -> AlignmentRecording {
+    let rot = pose.segment_to_world();
+    let (axis, g_along_axis) = pose.up_axis();
     let logs = session
         .nodes
         .iter()
@@ -377,15 +431,13 @@ pub fn alignment_pose(session: &Session, duration_s: f64) -> AlignmentRecording 
                 motion: RigMotion::Static {
                     rot: rot * n.placement.node_to_segment,
                 },
-                reference: StepReference::Pose {
-                    axis: 1,
-                    g_along_axis: 1.0,
-                },
+                reference: StepReference::Pose { axis, g_along_axis },
             }];
             record(n, "alignment pose", steps).log
         })
         .collect();
     AlignmentRecording {
+        pose,
         segment_quat_wxyz: [quat_wxyz(&rot); 5],
         logs,
         node_to_segment_wxyz: session

@@ -1,8 +1,12 @@
 //! Calibration recordings carry their true parameters: static poses,
 //! turntable and drill runs, decoded from their SD logs.
 
-use inkine_sim::calibration::{StepReference, drill, static_poses, turntable};
+use inkine_sim::calibration::{
+    AlignmentPose, StepReference, alignment_pose, alignment_pose_lying, drill, static_poses,
+    turntable,
+};
 use inkine_sim::gesture::GestureKind;
+use inkine_sim::math::{G0, rot_from_wxyz};
 use inkine_sim::scenario::Scenario;
 use inkine_sim::sensor::{NodeId, Sensor, SensorErrors};
 
@@ -118,4 +122,57 @@ fn turntable_and_drill_references_match_the_motion() {
     let expect = cal.offset_counts + cal.slope_counts_per_si * (-w * w * radius_m);
     assert!(w * w * radius_m > 90.0 * 9.81, "about 100 g");
     assert!((mean - expect).abs() < 2.0, "{mean} vs {expect}");
+}
+
+#[test]
+fn alignment_poses_show_gravity_where_the_pose_puts_it() {
+    // Misplaced nodes (spread and noise on, no bias or drift): in each pose
+    // every node's mean low-range accelerometer reads +1 g along world up
+    // expressed in its true node frame (segment pose × node-to-segment).
+    let s = Scenario {
+        gestures: vec![GestureKind::Pitch],
+        errors: SensorErrors {
+            bias: false,
+            thermal: false,
+            ..SensorErrors::all()
+        },
+        ..Scenario::default()
+    }
+    .build();
+    let standing = alignment_pose(&s, 1.0);
+    let lying = alignment_pose_lying(&s, 1.0);
+    assert_eq!(standing.pose, AlignmentPose::Standing);
+    assert_eq!(lying.pose, AlignmentPose::Lying);
+    for rec in [&standing, &lying] {
+        for (k, node) in s.nodes.iter().enumerate() {
+            let (records, _) = inkine_protocol::decode_all(&rec.logs[k].image[..]).expect("decode");
+            let low: Vec<[u16; 3]> = records
+                .iter()
+                .filter_map(|r| match &r.record {
+                    inkine_protocol::Record::Low(x) => Some(x.acc),
+                    _ => None,
+                })
+                .collect();
+            assert!(low.len() > 200, "{} low records", low.len());
+            let seg = node.node.segment().index();
+            let rot = rot_from_wxyz(rec.segment_quat_wxyz[seg])
+                * rot_from_wxyz(rec.node_to_segment_wxyz[k]);
+            let up_node = rot.inverse() * nalgebra::Vector3::y();
+            for axis in 0..3 {
+                let mean = low.iter().map(|a| f64::from(a[axis])).sum::<f64>() / low.len() as f64;
+                let cal = node.calibration.channel(Sensor::LowAcc, axis);
+                let g_along = (mean - cal.offset_counts) / cal.slope_counts_per_si / G0;
+                assert!(
+                    (g_along - up_node[axis]).abs() < 0.01,
+                    "{:?} node {k} axis {axis}: {g_along:.3} g vs {:.3}",
+                    rec.pose,
+                    up_node[axis]
+                );
+            }
+        }
+    }
+    // Lying face down: the segments' anterior axes point at the ground.
+    let pelvis = rot_from_wxyz(lying.segment_quat_wxyz[0]);
+    assert!((pelvis * nalgebra::Vector3::x() + nalgebra::Vector3::y()).norm() < 1e-12);
+    assert!((pelvis * nalgebra::Vector3::y() - nalgebra::Vector3::z()).norm() < 1e-12);
 }
