@@ -9,6 +9,17 @@
 //! the peak rather than forward from the recording's start finds the rest closest to
 //! the motion, so the least gyro drift accumulates before it. Works per node and for
 //! the whole body (every node at rest at once).
+//!
+//! The magnitude test alone is blind to horizontal acceleration: a push of a m/s²
+//! across gravity changes |f| only by a²/2g, so a node that starts a stride or a
+//! wind-up with a 3 m/s² sideways acceleration still reads within 5 % of g, and its
+//! accelerometer then points 17° away from up. So each boundary is refined inside
+//! the rest found: against the specific force and rate of the rest just beyond the
+//! window (its cleanest part), the boundary moves to the last instant (first, at the
+//! end) at which the spike-filtered specific-force vector still lies within the same
+//! tolerance × g of its rest value and the rate within the rate tolerance, on every
+//! node. That is where the motion actually departs, and an orientation taken from
+//! gravity there is one at rest.
 
 use inkine_frames::{CompassFrame, Orientation, world};
 use nalgebra::Vector3;
@@ -38,8 +49,12 @@ pub struct FramingSettings {
     pub min_peak_rate_rad_s: f64,
     /// A pause shorter than this, s, does not end a gesture: if motion above a fifth
     /// of the minimum peak rate resumes within it, the gesture goes on (a pitch's
-    /// follow-through after a momentary stop). Default 0.75 s.
+    /// follow-through after a momentary stop, a swing's hold at the finish before the
+    /// bat comes back, 0.7–0.8 s in the simulator). Default 1 s.
     pub min_rest_s: f64,
+    /// Refine each boundary with the specific-force vector (see the module docs).
+    /// Default true.
+    pub refine_boundaries: bool,
 }
 
 impl Default for FramingSettings {
@@ -52,7 +67,8 @@ impl Default for FramingSettings {
             max_tolerance: 0.5,
             rest_rate_per_tolerance_rad_s: 10.0,
             min_peak_rate_rad_s: 5.0,
-            min_rest_s: 0.75,
+            min_rest_s: 1.0,
+            refine_boundaries: true,
         }
     }
 }
@@ -116,16 +132,58 @@ pub enum FramingError {
     NoInitialOrientation,
 }
 
-/// Prefix sums of |f|² and |ω|² over every node, for O(1) window RMS.
+/// Half-width of the filter on the specific force used to refine boundaries, s: an
+/// interquartile mean, which drops LED spikes (one sample, spread to a few by the
+/// 333 Hz low-range upsampling) and averages the quantisation (one LSB of the low
+/// range, 0.11 m/s², is more than 1 % of g), short against the onset of motion.
+const REFINE_FILTER_HALF_S: f64 = 0.01;
+
+/// Prefix sums of |f|² and |ω|² over every node, for O(1) window RMS, and the
+/// spike-filtered vectors for the boundary refinement.
 struct RestIndex {
     acc_sq: Vec<Vec<f64>>,
     gyro_sq: Vec<Vec<f64>>,
     rate: Vec<f64>,
     len: usize,
+    /// Per node: the specific force, per-axis running interquartile mean.
+    acc_filtered: Vec<Vec<Vector3<f64>>>,
+    /// Per node: prefix sums of the angular rate vector.
+    gyro_sum: Vec<Vec<Vector3<f64>>>,
+    /// Half-width of the median and of the rate mean, samples.
+    half: usize,
+}
+
+/// One node's rest values, against which a boundary is refined.
+struct Reference {
+    /// Mean filtered specific force, m/s².
+    acc_m_s2: Vector3<f64>,
+    /// Mean squared distance of the filtered specific force from that mean, m²/s⁴.
+    acc_noise_sq: f64,
+    /// Mean angular rate (the gyro's bias, at rest), rad/s.
+    gyro_rad_s: Vector3<f64>,
+}
+
+/// Per-axis running interquartile mean of `v` over `i − half ..= i + half` (clipped
+/// at the ends): the mean of the middle half of the sorted values.
+fn running_trimmed_mean(v: &[Vector3<f64>], half: usize) -> Vec<Vector3<f64>> {
+    let mut buf: Vec<f64> = Vec::with_capacity(2 * half + 1);
+    (0..v.len())
+        .map(|i| {
+            let (lo, hi) = (i.saturating_sub(half), (i + half + 1).min(v.len()));
+            Vector3::from_fn(|axis, _| {
+                buf.clear();
+                buf.extend(v[lo..hi].iter().map(|x| x[axis]));
+                buf.sort_unstable_by(f64::total_cmp);
+                let q = buf.len() / 4;
+                let mid = &buf[q..buf.len() - q];
+                mid.iter().sum::<f64>() / mid.len() as f64
+            })
+        })
+        .collect()
 }
 
 impl RestIndex {
-    fn new(nodes: &[NodeSignals<'_>]) -> Result<Self, FramingError> {
+    fn new(nodes: &[NodeSignals<'_>], s: &FramingSettings) -> Result<Self, FramingError> {
         let len = nodes
             .first()
             .ok_or(FramingError::BadInput("no nodes"))?
@@ -158,12 +216,177 @@ impl RestIndex {
             acc_sq.push(a);
             gyro_sq.push(g);
         }
+        let half = if s.refine_boundaries {
+            ((REFINE_FILTER_HALF_S * s.sample_rate_hz).round() as usize).max(1)
+        } else {
+            0
+        };
+        let (mut acc_filtered, mut gyro_sum) = (Vec::new(), Vec::new());
+        if s.refine_boundaries {
+            for n in nodes {
+                acc_filtered.push(running_trimmed_mean(n.acc_m_s2, half));
+                let mut sum = Vec::with_capacity(len + 1);
+                sum.push(Vector3::zeros());
+                for (i, w) in n.gyro_rad_s.iter().enumerate() {
+                    sum.push(sum[i] + w);
+                }
+                gyro_sum.push(sum);
+            }
+        }
         Ok(Self {
             acc_sq,
             gyro_sq,
             rate,
             len,
+            acc_filtered,
+            gyro_sum,
+            half,
         })
+    }
+
+    /// Mean rate vector of node `n` over `lo..hi`.
+    fn mean_gyro(&self, n: usize, lo: usize, hi: usize) -> Vector3<f64> {
+        (self.gyro_sum[n][hi] - self.gyro_sum[n][lo]) / (hi - lo).max(1) as f64
+    }
+
+    /// Node `n`'s rest values over `lo..hi`, the reference a boundary is refined
+    /// against.
+    fn reference(&self, n: usize, lo: usize, hi: usize) -> Reference {
+        let f = &self.acc_filtered[n][lo..hi];
+        let count = f.len().max(1) as f64;
+        let mean = f.iter().sum::<Vector3<f64>>() / count;
+        let noise_sq = f.iter().map(|x| (x - mean).norm_squared()).sum::<f64>() / count;
+        Reference {
+            acc_m_s2: mean,
+            acc_noise_sq: noise_sq,
+            gyro_rad_s: self.mean_gyro(n, lo, hi),
+        }
+    }
+
+    /// Node `n` still at its rest values at sample `i`, within `tol`. The squared
+    /// distance of the filtered specific force from the reference is taken net of the
+    /// filtered signal's own scatter at rest (at most (tol·g)² of it), so that sensor
+    /// noise does not read as motion and move the boundary outwards.
+    fn near_reference(
+        &self,
+        n: usize,
+        i: usize,
+        r: &Reference,
+        tol: f64,
+        s: &FramingSettings,
+    ) -> bool {
+        let lim = tol * world::STANDARD_GRAVITY_M_S2;
+        let (lo, hi) = (
+            i.saturating_sub(self.half),
+            (i + self.half + 1).min(self.len),
+        );
+        let d_sq = (self.acc_filtered[n][i] - r.acc_m_s2).norm_squared();
+        d_sq - r.acc_noise_sq.min(lim * lim) <= lim * lim
+            && (self.mean_gyro(n, lo, hi) - r.gyro_rad_s).norm()
+                <= tol * s.rest_rate_per_tolerance_rad_s
+    }
+
+    /// How many window lengths a boundary may move while being refined: up to the
+    /// minimum rest.
+    fn refine_steps(&self, s: &FramingSettings) -> usize {
+        ((s.min_rest_s * s.sample_rate_hz).round() as usize / self.window(s)).max(1)
+    }
+
+    /// The start refined against the rest before it, per node, the whole body's being
+    /// the earliest node's. The reference is the window just before the rest window
+    /// found (`start + 1 − w ..= start`), or that window itself at the edge of the
+    /// search; the node's start becomes the last sample, stepping back from one window
+    /// past it (never past the peak), still at the reference's values. When no sample
+    /// is, the motion departed earlier, slowly (or the reference is still moving): the
+    /// search moves back by a window and repeats, at most over the minimum rest, within
+    /// which [`frame_in`] has made sure no fast motion lies. Refining per node and
+    /// taking the earliest keeps one node's noise from moving the others' boundary.
+    fn refine_start(
+        &self,
+        floor: usize,
+        start: usize,
+        peak: usize,
+        tol: f64,
+        s: &FramingSettings,
+    ) -> usize {
+        if !s.refine_boundaries {
+            return start;
+        }
+        let w = self.window(s);
+        let node_start = |n: usize| {
+            let mut b = start;
+            for _ in 0..self.refine_steps(s) {
+                let own = b + 1 - w;
+                let (r_lo, r_hi) = if own >= floor + w {
+                    (own - w, own)
+                } else {
+                    (own, b + 1)
+                };
+                let reference = self.reference(n, r_lo, r_hi);
+                let top = (b + w).min(peak).min(self.len - 1);
+                if let Some(i) = (r_hi.min(top)..=top)
+                    .rev()
+                    .find(|&i| self.near_reference(n, i, &reference, tol, s))
+                {
+                    return i;
+                }
+                if r_hi == b + 1 {
+                    break;
+                }
+                b = own - 1;
+            }
+            b
+        };
+        (0..self.acc_filtered.len())
+            .map(node_start)
+            .min()
+            .unwrap_or(start)
+    }
+
+    /// The end refined like [`RestIndex::refine_start`], forward in time: per node,
+    /// against the window after the rest window found (`end .. end + w`), the first
+    /// sample from one window before it (never before the peak) at the reference's
+    /// values, the search moving on by a window while there is none; the whole body's
+    /// end is the latest node's.
+    fn refine_end(
+        &self,
+        peak: usize,
+        end: usize,
+        ceil: usize,
+        tol: f64,
+        s: &FramingSettings,
+    ) -> usize {
+        if !s.refine_boundaries {
+            return end;
+        }
+        let w = self.window(s);
+        let node_end = |n: usize| {
+            let mut b = end;
+            for _ in 0..self.refine_steps(s) {
+                let next = b + w;
+                let (r_lo, r_hi) = if next + w <= ceil {
+                    (next, next + w)
+                } else {
+                    (b, next)
+                };
+                let reference = self.reference(n, r_lo, r_hi);
+                let bottom = b.saturating_sub(w).max(peak);
+                if let Some(i) = (bottom..r_lo.max(bottom + 1))
+                    .find(|&i| self.near_reference(n, i, &reference, tol, s))
+                {
+                    return i;
+                }
+                if r_lo == b {
+                    break;
+                }
+                b = next;
+            }
+            b
+        };
+        (0..self.acc_filtered.len())
+            .map(node_end)
+            .max()
+            .unwrap_or(end)
     }
 
     /// Every node at rest over samples `lo..hi` at tolerance `tol`.
@@ -241,7 +464,7 @@ pub fn frame_gesture(
     nodes: &[NodeSignals<'_>],
     s: &FramingSettings,
 ) -> Result<Gesture, FramingError> {
-    let index = RestIndex::new(nodes)?;
+    let index = RestIndex::new(nodes, s)?;
     frame_in(&index, 0, index.len, s)
 }
 
@@ -287,9 +510,9 @@ fn frame_in(
         }
     }
     Ok(Gesture {
-        start,
+        start: index.refine_start(lo, start, peak, start_tolerance, s),
         peak,
-        end,
+        end: index.refine_end(peak, end, hi, end_tolerance, s),
         start_tolerance,
         end_tolerance,
     })
@@ -306,7 +529,7 @@ pub fn find_gestures(
     nodes: &[NodeSignals<'_>],
     s: &FramingSettings,
 ) -> Result<Vec<Gesture>, FramingError> {
-    let index = RestIndex::new(nodes)?;
+    let index = RestIndex::new(nodes, s)?;
     let mut found: Vec<Gesture> = Vec::new();
     // Stretches still to search, as half-open ranges.
     let mut todo = vec![(0usize, index.len)];

@@ -1,14 +1,13 @@
 //! End-to-end orientation accuracy and framing on the simulator's pitch, against its
 //! exact truth: every node under 2° RMS over the framed gesture with the full sensor
 //! model (through the logs, the decoder and calibration, with the sim's true
-//! calibration), noise-free under 0.1°; gesture boundaries within the tolerances below of the truth (the target
-//! is 20 ms); no gestures at rest. The 6-axis, compass-mode, forward, compass-alone,
-//! gyro-alone and VQF figures are printed beside (run with `--nocapture`).
+//! calibration), noise-free under 0.1°. The 6-axis, compass-mode, forward,
+//! compass-alone, gyro-alone and VQF figures are printed beside (run with
+//! `--nocapture`). Framing is tested in `sim_framing.rs`.
 
-use inkine_calib::{
-    ChannelCal, NodeCalibration, NodeStream, Sensor, SensorCal, StreamSettings,
-    assemble_node_stream,
-};
+#[allow(dead_code)]
+mod sim_support;
+
 use inkine_fusion::frames::{CompassFrame, Orientation, angle_between};
 use inkine_fusion::framing::{
     FramingSettings, NodeSignals, find_gestures, frame_gesture, initial_orientation,
@@ -16,19 +15,16 @@ use inkine_fusion::framing::{
 use inkine_fusion::orientation::{
     GyroIntegrator, HeadingInput, OrientationFilter, Sample, Settings, smooth, smooth_stream,
 };
-use inkine_protocol::decode_all;
 use inkine_sim::gesture::GestureKind;
 use inkine_sim::scenario::{Scenario, Session};
-use inkine_sim::sensor::{self as sim_sensor, NodeSensor, SensorErrors};
+use inkine_sim::sensor::SensorErrors;
 use nalgebra::{UnitQuaternion, Vector3};
-
-const DT: f64 = 0.001;
+use sim_support::{DT, Exact, TrueSignals, exact, stream_of, true_boundaries, truth_of};
 /// Rest included before and after a framed gesture when smoothing, samples.
 const MARGIN: usize = 1400;
-/// Framing boundary tolerances against the simulator's first-motion and back-at-rest
-/// instants, ms (see the note where they are asserted).
-const START_TOLERANCE_MS: f64 = 60.0;
-const END_TOLERANCE_MS: f64 = 200.0;
+/// Framing boundary tolerance against the true boundaries
+/// ([`sim_support::true_boundaries`]), ms.
+const BOUNDARY_TOLERANCE_MS: f64 = 20.0;
 /// Noise-free accuracy bound, degrees RMS (the target; the worst node
 /// measures 0.03°).
 const NOISE_FREE_LIMIT_DEG: f64 = 0.1;
@@ -43,37 +39,6 @@ fn session(kind: GestureKind, errors: SensorErrors, seed: u64) -> Session {
         ..Scenario::default()
     }
     .build()
-}
-
-fn to_orientation(r: &nalgebra::Rotation3<f64>) -> Orientation {
-    UnitQuaternion::from_rotation_matrix(r)
-}
-
-/// Exact 1 kHz signals of one node over the whole session (session time).
-struct Exact {
-    truth: Vec<Orientation>,
-    gyro: Vec<Vector3<f64>>,
-    acc: Vec<Vector3<f64>>,
-    mag: Vec<Vector3<f64>>,
-}
-
-fn exact(session: &Session, node: &NodeSensor) -> Exact {
-    let n = (session.duration_s / DT) as usize;
-    let field = node.compass.field_world_ut();
-    let mut e = Exact {
-        truth: vec![],
-        gyro: vec![],
-        acc: vec![],
-        mag: vec![],
-    };
-    for k in 0..n {
-        let kin = node.motion.node_kinematics(&node.placement, k as f64 * DT);
-        e.truth.push(to_orientation(&kin.rot));
-        e.gyro.push(kin.omega_node_rad_s);
-        e.acc.push(kin.specific_force_node_m_s2);
-        e.mag.push(kin.rot.inverse() * field);
-    }
-    e
 }
 
 fn rms_deg(est: &[Orientation], truth: &[Orientation]) -> f64 {
@@ -101,18 +66,31 @@ fn noise_free_pitch_every_node_accuracy() {
     assert_eq!(gestures.len(), 1, "{gestures:?}");
     let g = gestures[0];
     let inst = s.truth[0].instants();
-    let start_err_ms = (g.start as f64 - inst.start_s / DT).abs();
-    let end_err_ms = (g.end as f64 - inst.end_s / DT).abs();
+    let truth_signals: Vec<TrueSignals<'_>> = nodes
+        .iter()
+        .map(|e| TrueSignals {
+            gyro_rad_s: &e.gyro,
+            acc_m_s2: &e.acc,
+        })
+        .collect();
+    let (t_start, t_end) = true_boundaries(
+        &truth_signals,
+        (inst.start_s / DT).round() as usize,
+        (inst.end_s / DT).round() as usize,
+        framing.initial_tolerance,
+        framing.initial_tolerance * framing.rest_rate_per_tolerance_rad_s,
+    );
     eprintln!(
-        "noise-free framing: start {} (truth {:.0}), end {} (truth {:.0})",
+        "noise-free framing: start {} (truth {t_start}, parametric {:.0}), end {} (truth {t_end}, parametric {:.0})",
         g.start,
         inst.start_s / DT,
         g.end,
         inst.end_s / DT
     );
     assert!(
-        start_err_ms <= START_TOLERANCE_MS && end_err_ms <= END_TOLERANCE_MS,
-        "framed {g:?} vs truth {inst:?}"
+        g.start.abs_diff(t_start) as f64 <= BOUNDARY_TOLERANCE_MS
+            && g.end.abs_diff(t_end) as f64 <= BOUNDARY_TOLERANCE_MS,
+        "framed {g:?} vs truth {t_start}..{t_end}"
     );
     let lo = g.start.saturating_sub(MARGIN);
     let hi = (g.end + MARGIN).min(nodes[0].truth.len());
@@ -152,63 +130,6 @@ fn noise_free_pitch_every_node_accuracy() {
 }
 
 // ---- the full sensor model, through logs, decoder and calibration ----
-
-fn sim_sensor_of(sensor: Sensor) -> sim_sensor::Sensor {
-    match sensor {
-        Sensor::HighAcc => sim_sensor::Sensor::HighAcc,
-        Sensor::LowAcc => sim_sensor::Sensor::LowAcc,
-        Sensor::HighGyro => sim_sensor::Sensor::HighGyro,
-        Sensor::LowGyro => sim_sensor::Sensor::LowGyro,
-    }
-}
-
-/// The node's true calibration (slope, and offset moved by the turn-on bias, which is
-/// what a calibration session at power-on measures), in calib's model.
-fn true_calibration(node: &NodeSensor) -> NodeCalibration {
-    let mut cal = NodeCalibration::nominal(node.node.id(), 1);
-    for sensor in Sensor::ALL {
-        let s = sim_sensor_of(sensor);
-        *cal.sensor_mut(sensor) = SensorCal {
-            axes: [0, 1, 2].map(|a| {
-                let c = node.calibration.channel(s, a);
-                let bias = if node.errors.bias {
-                    node.bias_si[s as usize][a]
-                } else {
-                    0.0
-                };
-                ChannelCal {
-                    slope_counts_per_si: c.slope_counts_per_si,
-                    offset_counts: c.offset_counts + c.slope_counts_per_si * bias,
-                    offset_sigma_counts: None,
-                }
-            }),
-            full: None,
-        };
-    }
-    cal
-}
-
-fn stream_of(s: &Session, node: &NodeSensor) -> NodeStream {
-    let log = s.log(node, 0.0, s.duration_s);
-    let (records, _) = decode_all(&log.image[..]).expect("decode");
-    assemble_node_stream(
-        &records,
-        &true_calibration(node),
-        &StreamSettings::default(),
-    )
-    .expect("stream")
-}
-
-fn truth_of(node: &NodeSensor, stream: &NodeStream) -> Vec<Orientation> {
-    stream
-        .samples
-        .iter()
-        .map(|x| {
-            let t = node.clock.session_s(x.time_ms * 1000);
-            to_orientation(&node.motion.node_kinematics(&node.placement, t).rot)
-        })
-        .collect()
-}
 
 #[test]
 fn full_sensor_model_pitch_every_node_under_two_degrees() {
@@ -380,39 +301,4 @@ fn full_sensor_model(kind: GestureKind, seed: u64) {
         ours_sum <= vqf_sum,
         "ours {ours_sum} vs VQF {vqf_sum} (sum over nodes)"
     );
-}
-
-#[test]
-fn framing_finds_every_pitch_and_nothing_at_rest() {
-    let s = Scenario {
-        gestures: vec![GestureKind::Pitch; 3],
-        errors: SensorErrors::none(),
-        seed: 11,
-        lead_in_s: 2.0,
-        rest_s: 2.0,
-        ..Scenario::default()
-    }
-    .build();
-    let nodes: Vec<Exact> = s.nodes.iter().map(|n| exact(&s, n)).collect();
-    let signals: Vec<NodeSignals<'_>> = nodes
-        .iter()
-        .map(|e| NodeSignals {
-            gyro_rad_s: &e.gyro,
-            acc_m_s2: &e.acc,
-        })
-        .collect();
-    let found = find_gestures(&signals, &FramingSettings::default()).unwrap();
-    assert_eq!(found.len(), s.truth.len(), "{found:?}");
-    for (g, t) in found.iter().zip(&s.truth) {
-        let i = t.instants();
-        eprintln!("framed {g:?}, truth {i:?}");
-        assert!(
-            (g.start as f64 - i.start_s / DT).abs() <= START_TOLERANCE_MS,
-            "{g:?} vs {i:?}"
-        );
-        assert!(
-            (g.end as f64 - i.end_s / DT).abs() <= END_TOLERANCE_MS,
-            "{g:?} vs {i:?}"
-        );
-    }
 }

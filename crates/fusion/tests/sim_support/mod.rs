@@ -1,0 +1,189 @@
+//! What the end-to-end orientation and framing tests share: the simulator's exact
+//! node signals, its full sensor model through logs, decoder and calibration (with
+//! the node's true calibration), and the true gesture boundaries.
+
+use inkine_calib::{
+    ChannelCal, NodeCalibration, NodeStream, Sensor, SensorCal, StreamSettings,
+    assemble_node_stream,
+};
+use inkine_fusion::frames::{Orientation, world};
+use inkine_protocol::decode_all;
+use inkine_sim::scenario::Session;
+use inkine_sim::sensor::{self as sim_sensor, NodeSensor};
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// The stream and grid step, s.
+pub const DT: f64 = 0.001;
+
+pub fn to_orientation(r: &nalgebra::Rotation3<f64>) -> Orientation {
+    UnitQuaternion::from_rotation_matrix(r)
+}
+
+/// Exact 1 kHz signals of one node over the whole session (session time).
+pub struct Exact {
+    pub truth: Vec<Orientation>,
+    pub gyro: Vec<Vector3<f64>>,
+    pub acc: Vec<Vector3<f64>>,
+    pub mag: Vec<Vector3<f64>>,
+}
+
+pub fn exact(session: &Session, node: &NodeSensor) -> Exact {
+    let n = (session.duration_s / DT) as usize;
+    let field = node.compass.field_world_ut();
+    let mut e = Exact {
+        truth: vec![],
+        gyro: vec![],
+        acc: vec![],
+        mag: vec![],
+    };
+    for k in 0..n {
+        let kin = node.motion.node_kinematics(&node.placement, k as f64 * DT);
+        e.truth.push(to_orientation(&kin.rot));
+        e.gyro.push(kin.omega_node_rad_s);
+        e.acc.push(kin.specific_force_node_m_s2);
+        e.mag.push(kin.rot.inverse() * field);
+    }
+    e
+}
+
+pub fn sim_sensor_of(sensor: Sensor) -> sim_sensor::Sensor {
+    match sensor {
+        Sensor::HighAcc => sim_sensor::Sensor::HighAcc,
+        Sensor::LowAcc => sim_sensor::Sensor::LowAcc,
+        Sensor::HighGyro => sim_sensor::Sensor::HighGyro,
+        Sensor::LowGyro => sim_sensor::Sensor::LowGyro,
+    }
+}
+
+/// The node's true calibration (slope, and offset moved by the turn-on bias, which is
+/// what a calibration session at power-on measures), in calib's model.
+pub fn true_calibration(node: &NodeSensor) -> NodeCalibration {
+    let mut cal = NodeCalibration::nominal(node.node.id(), 1);
+    for sensor in Sensor::ALL {
+        let s = sim_sensor_of(sensor);
+        *cal.sensor_mut(sensor) = SensorCal {
+            axes: [0, 1, 2].map(|a| {
+                let c = node.calibration.channel(s, a);
+                let bias = if node.errors.bias {
+                    node.bias_si[s as usize][a]
+                } else {
+                    0.0
+                };
+                ChannelCal {
+                    slope_counts_per_si: c.slope_counts_per_si,
+                    offset_counts: c.offset_counts + c.slope_counts_per_si * bias,
+                    offset_sigma_counts: None,
+                }
+            }),
+            full: None,
+        };
+    }
+    cal
+}
+
+pub fn stream_of(s: &Session, node: &NodeSensor) -> NodeStream {
+    let log = s.log(node, 0.0, s.duration_s);
+    let (records, _) = decode_all(&log.image[..]).expect("decode");
+    assemble_node_stream(
+        &records,
+        &true_calibration(node),
+        &StreamSettings::default(),
+    )
+    .expect("stream")
+}
+
+pub fn truth_of(node: &NodeSensor, stream: &NodeStream) -> Vec<Orientation> {
+    stream
+        .samples
+        .iter()
+        .map(|x| {
+            let t = node.clock.session_s(x.time_ms * 1000);
+            to_orientation(&node.motion.node_kinematics(&node.placement, t).rot)
+        })
+        .collect()
+}
+
+/// The true signals of one node on some sample grid.
+pub struct TrueSignals<'a> {
+    /// Angular rate, rad/s, node axes.
+    pub gyro_rad_s: &'a [Vector3<f64>],
+    /// Specific force, m/s², node axes.
+    pub acc_m_s2: &'a [Vector3<f64>],
+}
+
+/// The true boundaries of one gesture, as sample indices: the last sample at rest
+/// before the motion departs and the first back at rest after it.
+///
+/// The simulator's parametric `start` and `end` (its tracks' first and last instants
+/// of motion) are not where the body is seen to move: its C⁴ tracks leave rest like
+/// t⁴, so for tens of milliseconds the motion is far below any sensor's resolution.
+/// The truth used here is where the node's TRUE signals leave the rest
+/// criterion, read as a vector test: the specific force within `tol` × g of its value
+/// at rest (gravity in node axes; the thesis' |f| test is its first-order shadow, and
+/// blind to horizontal acceleration) and the angular rate within `rate_rad_s` of zero,
+/// at every node; scanned forward from the parametric start and back from the
+/// parametric end, both of which are at rest.
+pub fn true_boundaries(
+    nodes: &[TrueSignals<'_>],
+    start: usize,
+    end: usize,
+    tol: f64,
+    rate_rad_s: f64,
+) -> (usize, usize) {
+    let g = world::STANDARD_GRAVITY_M_S2;
+    let still_like = |k_rest: usize, i: usize| {
+        nodes.iter().all(|n| {
+            (n.acc_m_s2[i] - n.acc_m_s2[k_rest]).norm() <= tol * g
+                && n.gyro_rad_s[i].norm() <= rate_rad_s
+        })
+    };
+    let first_moving = (start..end).find(|&i| !still_like(start, i)).unwrap_or(end);
+    let last_moving = (start..=end)
+        .rev()
+        .find(|&i| !still_like(end, i))
+        .unwrap_or(start);
+    (first_moving.saturating_sub(1), last_moving + 1)
+}
+
+/// A node's measured stream resampled onto the session's 1 kHz grid (nearest sample
+/// in session time, through the node's clock), with its true signals there: what the
+/// base station's alignment delivers, close enough for framing.
+pub struct OnGrid {
+    /// Measured angular rate, rad/s.
+    pub gyro: Vec<Vector3<f64>>,
+    /// Measured specific force, m/s².
+    pub acc: Vec<Vector3<f64>>,
+    /// True angular rate, rad/s.
+    pub true_gyro: Vec<Vector3<f64>>,
+    /// True specific force, m/s².
+    pub true_acc: Vec<Vector3<f64>>,
+}
+
+/// [`OnGrid`] for one node over samples `0..len` of session time.
+pub fn on_grid(node: &NodeSensor, stream: &NodeStream, len: usize) -> OnGrid {
+    let times: Vec<f64> = stream
+        .samples
+        .iter()
+        .map(|x| node.clock.session_s(x.time_ms * 1000))
+        .collect();
+    let mut out = OnGrid {
+        gyro: vec![],
+        acc: vec![],
+        true_gyro: vec![],
+        true_acc: vec![],
+    };
+    let mut j = 0usize;
+    for k in 0..len {
+        let t = k as f64 * DT;
+        while j + 1 < times.len() && (times[j + 1] - t).abs() <= (times[j] - t).abs() {
+            j += 1;
+        }
+        let x = &stream.samples[j];
+        out.gyro.push(x.angular_rate_rad_s);
+        out.acc.push(x.specific_force_m_s2);
+        let kin = node.motion.node_kinematics(&node.placement, t);
+        out.true_gyro.push(kin.omega_node_rad_s);
+        out.true_acc.push(kin.specific_force_node_m_s2);
+    }
+    out
+}
