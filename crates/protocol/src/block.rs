@@ -316,8 +316,8 @@ pub fn is_blank(sector: &[u8]) -> bool {
     }
 }
 
-/// Checks one sector: magic, version, CRC and that the announced records fit.
-pub fn parse_block(sector: &[u8; BLOCK_LEN]) -> Result<BlockView<'_>, BlockError> {
+/// Checks one sector's magic, CRC and version (not yet its layout).
+pub(crate) fn check_sector(sector: &[u8; BLOCK_LEN]) -> Result<BlockHeader, BlockError> {
     if sector[0..4] != MAGIC {
         return Err(if is_blank(sector) {
             BlockError::Blank
@@ -333,6 +333,12 @@ pub fn parse_block(sector: &[u8; BLOCK_LEN]) -> Result<BlockView<'_>, BlockError
     if header.version != FORMAT_VERSION {
         return Err(BlockError::UnsupportedVersion(header.version));
     }
+    Ok(header)
+}
+
+/// Checks one sector: magic, version, CRC and that the announced records fit.
+pub fn parse_block(sector: &[u8; BLOCK_LEN]) -> Result<BlockView<'_>, BlockError> {
+    let header = check_sector(sector)?;
     // Walk the type fields once so the iterator can never run off the
     // payload, counting what the account needs on the way.
     const LEN: [usize; 4] = [

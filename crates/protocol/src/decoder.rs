@@ -5,10 +5,15 @@
 //! A sector that fails its checks costs only itself: the decoder records the
 //! problem, scans forward for the next magic (at any byte offset, so images
 //! with inserted or missing bytes resynchronise too) and carries on.
+//!
+//! Two ways out, with the same blocks, checks and account: record values
+//! ([`LogDecoder::records`], [`LogDecoder::next_block`]), or, several times
+//! faster, each block's records in columns ([`LogDecoder::next_columns`]).
 
 use crate::block::{
-    BLOCK_LEN, BlockError, BlockHeader, BlockSummary, MAGIC, RecordCursor, is_blank, parse_block,
+    BLOCK_LEN, BlockError, BlockHeader, MAGIC, RecordCursor, check_sector, is_blank, parse_block,
 };
+use crate::columns::BlockColumns;
 use crate::record::{Record, RecordKind};
 use crate::time::unwrap_near;
 use std::collections::BTreeMap;
@@ -241,7 +246,35 @@ pub struct LogDecoder<R> {
     account: LogAccount,
     pending_blank: Vec<u64>,
     current: Option<CurrentBlock>,
+    columns: Box<BlockColumns>,
+    columns_place: BlockPlace,
     finished: bool,
+}
+
+/// Where a delivered block sits and what time it starts at.
+#[derive(Debug, Clone, Copy)]
+struct BlockPlace {
+    header: BlockHeader,
+    offset: u64,
+    anchor_ms: u64,
+}
+
+/// What a checked block holds, however it was decoded.
+struct Checked {
+    header: BlockHeader,
+    anchor_ms: u64,
+    by_kind: [u64; 4],
+    lost_on_node: u64,
+    span: Option<(u64, u64)>,
+}
+
+/// How the next block is to be decoded.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Output {
+    /// Checked, its records decoded later from a copy of the sector.
+    Records,
+    /// Decoded into the decoder's columns while its layout is checked.
+    Columns,
 }
 
 /// The last delivered block, copied out of the read buffer so that it stays
@@ -261,6 +294,47 @@ impl CurrentBlock {
             time_ms: unwrap_near(self.anchor_ms, u64::from(record.timestamp_ms()), 16),
             record,
         }
+    }
+}
+
+/// One delivered block, its records already in columns.
+#[derive(Clone, Copy)]
+pub struct ColumnBlock<'a> {
+    place: BlockPlace,
+    columns: &'a BlockColumns,
+}
+
+impl<'a> ColumnBlock<'a> {
+    /// Its header.
+    pub fn header(&self) -> &BlockHeader {
+        &self.place.header
+    }
+
+    /// Byte offset in the image.
+    pub fn offset(&self) -> u64 {
+        self.place.offset
+    }
+
+    /// The node's full time (ms) when the block was opened, unwrapped.
+    pub fn anchor_ms(&self) -> u64 {
+        self.place.anchor_ms
+    }
+
+    /// Its records by kind, each with its unwrapped node time.
+    pub fn columns(&self) -> &'a BlockColumns {
+        self.columns
+    }
+
+    /// Its records in log order, as [`DecodedBlock::records`] yields them.
+    pub fn records(&self) -> impl ExactSizeIterator<Item = TimedRecord> + 'a {
+        let node = self.place.header.node_id;
+        self.columns
+            .records()
+            .map(move |(time_ms, record)| TimedRecord {
+                node,
+                time_ms,
+                record,
+            })
     }
 }
 
@@ -332,6 +406,18 @@ impl<R: Read> LogDecoder<R> {
             account: LogAccount::default(),
             pending_blank: Vec::new(),
             current: None,
+            columns: Box::default(),
+            columns_place: BlockPlace {
+                header: BlockHeader {
+                    version: 0,
+                    node_id: 0,
+                    sequence: 0,
+                    anchor_time_ms: 0,
+                    record_count: 0,
+                },
+                offset: 0,
+                anchor_ms: 0,
+            },
             finished: false,
         }
     }
@@ -343,7 +429,7 @@ impl<R: Read> LogDecoder<R> {
 
     /// Decodes to the end and returns the account.
     pub fn finish(mut self) -> io::Result<LogAccount> {
-        while self.advance()? {}
+        while self.advance(Output::Columns)? {}
         Ok(self.account)
     }
 
@@ -358,10 +444,24 @@ impl<R: Read> LogDecoder<R> {
 
     /// The next valid block, or `None` at the end of the image.
     pub fn next_block(&mut self) -> io::Result<Option<DecodedBlock<'_>>> {
-        if !self.advance()? {
+        if !self.advance(Output::Records)? {
             return Ok(None);
         }
         Ok(self.current.as_ref().map(|block| DecodedBlock { block }))
+    }
+
+    /// The next valid block with its records decoded into columns, or
+    /// `None` at the end of the image. The fast path: the same blocks,
+    /// records, times and account as [`LogDecoder::next_block`], without a
+    /// [`Record`] value per record.
+    pub fn next_columns(&mut self) -> io::Result<Option<ColumnBlock<'_>>> {
+        if !self.advance(Output::Columns)? {
+            return Ok(None);
+        }
+        Ok(Some(ColumnBlock {
+            place: self.columns_place,
+            columns: &self.columns,
+        }))
     }
 
     fn consume(&mut self, n: usize) {
@@ -463,7 +563,7 @@ impl<R: Read> LogDecoder<R> {
     }
 
     /// Moves to the next valid block; false at the end of the image.
-    fn advance(&mut self) -> io::Result<bool> {
+    fn advance(&mut self, output: Output) -> io::Result<bool> {
         loop {
             self.fill()?;
             let avail = self.end - self.start;
@@ -492,9 +592,47 @@ impl<R: Read> LogDecoder<R> {
             let sector: &[u8; BLOCK_LEN] = self.buf[self.start..self.start + BLOCK_LEN]
                 .try_into()
                 .expect("one block");
-            match parse_block(sector) {
-                Ok(view) => {
+            let nodes = &self.nodes;
+            // a block's anchor unwraps near the last one its node delivered
+            let anchor_of = |header: &BlockHeader| {
+                let anchor = u64::from(header.anchor_time_ms);
+                let state = nodes.get(&header.node_id);
+                let reference = state.and_then(|s| s.last_anchor_ms).unwrap_or(anchor);
+                unwrap_near(reference, anchor, 32)
+            };
+            let checked = match output {
+                Output::Records => parse_block(sector).map(|view| {
                     let header = view.header;
+                    let anchor_ms = anchor_of(&header);
+                    let summary = *view.summary();
+                    let span = view.first_and_last().map(|(first, last)| {
+                        let t = |r: Record| unwrap_near(anchor_ms, u64::from(r.timestamp_ms()), 16);
+                        (t(first), t(last))
+                    });
+                    Checked {
+                        header,
+                        anchor_ms,
+                        by_kind: summary.by_kind.map(u64::from),
+                        lost_on_node: summary.lost_on_node,
+                        span,
+                    }
+                }),
+                Output::Columns => check_sector(sector).and_then(|header| {
+                    let anchor_ms = anchor_of(&header);
+                    let columns = &mut *self.columns;
+                    columns.fill(sector, header.record_count, anchor_ms)?;
+                    Ok(Checked {
+                        header,
+                        anchor_ms,
+                        by_kind: columns.count_by_kind().map(|n| n as u64),
+                        lost_on_node: columns.lost_on_node(),
+                        span: columns.time_span_ms(),
+                    })
+                }),
+            };
+            match checked {
+                Ok(checked) => {
+                    let header = checked.header;
                     let state = self.nodes.entry(header.node_id).or_default();
                     if !state.seen.insert(header.sequence) {
                         let issue = BlockIssue {
@@ -510,25 +648,26 @@ impl<R: Read> LogDecoder<R> {
                         continue;
                     }
                     let late = state.max_sequence.is_some_and(|m| header.sequence < m);
-                    let reference = state
-                        .last_anchor_ms
-                        .unwrap_or(u64::from(header.anchor_time_ms));
-                    let anchor = unwrap_near(reference, u64::from(header.anchor_time_ms), 32);
                     if !late {
                         state.max_sequence = Some(header.sequence);
-                        state.last_anchor_ms = Some(anchor);
+                        state.last_anchor_ms = Some(checked.anchor_ms);
                     }
-                    let summary = *view.summary();
-                    let span = view.first_and_last().map(|(first, last)| {
-                        let t = |r: Record| unwrap_near(anchor, u64::from(r.timestamp_ms()), 16);
-                        (t(first), t(last))
-                    });
-                    let block = CurrentBlock {
+                    let place = BlockPlace {
                         header,
                         offset: self.offset,
-                        anchor_ms: anchor,
-                        sector: *sector,
+                        anchor_ms: checked.anchor_ms,
                     };
+                    match output {
+                        Output::Records => {
+                            self.current = Some(CurrentBlock {
+                                header,
+                                offset: self.offset,
+                                anchor_ms: checked.anchor_ms,
+                                sector: *sector,
+                            });
+                        }
+                        Output::Columns => self.columns_place = place,
+                    }
                     self.flush_blanks();
                     if late {
                         self.add_issue(BlockIssue {
@@ -540,10 +679,9 @@ impl<R: Read> LogDecoder<R> {
                         });
                     }
                     let acc = self.account.nodes.entry(header.node_id).or_default();
-                    add_block(acc, &summary, header.sequence, span);
+                    add_block(acc, &checked);
                     self.account.blocks_read += 1;
                     self.account.records_decoded += u64::from(header.record_count);
-                    self.current = Some(block);
                     self.consume(BLOCK_LEN);
                     return Ok(true);
                 }
@@ -569,20 +707,16 @@ impl<R: Read> LogDecoder<R> {
 }
 
 /// Adds one delivered block to its node's account.
-fn add_block(
-    acc: &mut NodeAccount,
-    summary: &BlockSummary,
-    sequence: u32,
-    span: Option<(u64, u64)>,
-) {
+fn add_block(acc: &mut NodeAccount, checked: &Checked) {
+    let sequence = checked.header.sequence;
     acc.blocks += 1;
-    for (a, b) in acc.records_by_kind.iter_mut().zip(summary.by_kind) {
-        *a += u64::from(b);
+    for (a, b) in acc.records_by_kind.iter_mut().zip(checked.by_kind) {
+        *a += b;
     }
-    acc.records_lost_on_node += summary.lost_on_node;
+    acc.records_lost_on_node += checked.lost_on_node;
     acc.first_sequence = Some(acc.first_sequence.map_or(sequence, |s| s.min(sequence)));
     acc.last_sequence = Some(acc.last_sequence.map_or(sequence, |s| s.max(sequence)));
-    if let Some((first, last)) = span {
+    if let Some((first, last)) = checked.span {
         acc.first_time_ms = Some(acc.first_time_ms.map_or(first, |t| t.min(first)));
         acc.last_time_ms = Some(acc.last_time_ms.map_or(last, |t| t.max(last)));
     }
@@ -607,7 +741,7 @@ impl<R: Read> Iterator for Records<'_, R> {
             if self.decoder.finished {
                 return None;
             }
-            match self.decoder.advance() {
+            match self.decoder.advance(Output::Records) {
                 Ok(true) => {
                     let count = self
                         .decoder

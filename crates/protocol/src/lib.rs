@@ -81,6 +81,7 @@
 
 mod bits;
 pub mod block;
+pub mod columns;
 pub mod radio;
 pub mod record;
 pub mod time;
@@ -94,6 +95,7 @@ pub use block::{
     BLOCK_LEN, BlockBuilder, BlockError, BlockHeader, BlockView, MAX_RECORDS_PER_BLOCK, PushError,
     parse_block,
 };
+pub use columns::{BlockColumns, CompassColumns, ImuColumns, LogOrder, MetaColumns};
 pub use radio::{AckStatus, Command, Frame, FrameError, MAX_FRAME_LEN, NodeStatus};
 pub use record::{
     CompassRecord, ConfigKey, EventKind, ImuRecord, LossReason, Meta, MetaRecord, Record,

@@ -194,7 +194,14 @@ impl Meta {
         }
     }
 
-    fn from_parts(kind: u8, p: u64) -> Self {
+    /// Records a meta record of `kind` with payload `p` reports lost on
+    /// the node (a [`Meta::Loss`] record's count; 0 for every other kind).
+    #[inline]
+    pub(crate) const fn lost_in(kind: u8, p: u64) -> u64 {
+        if kind == 4 { p & 0xFFFF_FFFF } else { 0 }
+    }
+
+    pub(crate) fn from_parts(kind: u8, p: u64) -> Self {
         let hi = (p >> 32) as u16;
         let lo = p as u32;
         match kind {
