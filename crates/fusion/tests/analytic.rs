@@ -353,3 +353,120 @@ fn smoother_removes_drift_inside_a_gesture() {
     assert!(e_s < e_f, "smoothed {e_s}° vs forward {e_f}°");
     assert!(e_s < 0.5, "smoothed tilt error {e_s}°");
 }
+
+/// A fast, non-commuting motion known in closed form: yaw and pitch oscillating out
+/// of phase (coning), peak rate about 100 rad/s (5700 °/s, a pitch's), 1 s.
+fn coning(t: f64) -> Orientation {
+    let (a, b, w) = (1.2, 0.9, 2.0 * core::f64::consts::PI * 12.0);
+    UnitQuaternion::from_axis_angle(&Vector3::y_axis(), a * (w * t).sin())
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), b * (w * t).cos())
+}
+
+/// The instantaneous body rate of [`coning`] at `t`: 2·q⁻¹·q̇ by a central difference
+/// (error far below the integration errors measured).
+fn coning_rate(t: f64) -> Vector3<f64> {
+    let h = 1e-6;
+    let d = coning(t).inverse() * coning(t + h);
+    let d0 = coning(t).inverse() * coning(t - h);
+    (d.scaled_axis() - d0.scaled_axis()) / (2.0 * h)
+}
+
+#[test]
+fn instantaneous_rate_samples_are_integrated_with_simpson_and_coning() {
+    // Gyro samples are the rate at the sample instant (what the sensor and the
+    // simulator give), not the mean over the interval. The default step (the parabola
+    // through the last three samples, Simpson and the two-sample coning correction)
+    // integrates them far better than the rectangle rule.
+    let err_of = |trapezoidal: bool| {
+        let settings = Settings {
+            trapezoidal_gyro: trapezoidal,
+            heading_source: inkine_fusion::orientation::HeadingSource::None,
+            ..Settings::default()
+        };
+        let mut f = OrientationFilter::with_orientation(settings, coning(0.0), 1e-3);
+        f.prime_gyro(&coning_rate(0.0));
+        let mut worst = 0.0f64;
+        for k in 1..=1000 {
+            let t = k as f64 * DT;
+            let q = coning(t);
+            // A sensor at the centre of rotation: the specific force is gravity.
+            f.update(
+                &coning_rate(t),
+                Some(&(q.inverse() * (world::up() * G))),
+                None,
+                DT,
+            );
+            worst = worst.max(angle_between(&f.orientation(), &q).to_degrees());
+        }
+        worst
+    };
+    let peak = (0..1000)
+        .map(|k| coning_rate(k as f64 * DT).norm())
+        .fold(0.0, f64::max);
+    assert!(peak > 80.0, "peak rate {peak} rad/s");
+    let (second, first) = (err_of(true), err_of(false));
+    eprintln!("coning at {peak:.0} rad/s: parabola {second}°, rectangle {first}°");
+    // Measured: 0.004° (the trapezoid with its coning term: 1.14°; the rectangle
+    // rule: 5.2°), over a second of 12 Hz coning, far harsher than a pitch's burst.
+    assert!(second < 0.02, "parabola + coning: max {second}°");
+    assert!(first > 100.0 * second, "rectangle {first}° vs {second}°");
+}
+
+#[test]
+fn smoother_ignores_gravity_under_horizontal_acceleration() {
+    // Rest, a 90° turn, rest with a 1.5 m/s² sideways push (|f| changes by 1.2 %, so
+    // the |f| gate passes it; its direction is 8.7° off up), rest. The smoother's
+    // two-sided quasi-static test keeps gravity out of the push.
+    let m = Motion {
+        initial: UnitQuaternion::from_euler_angles(0.2, -0.4, 1.0),
+        segments: vec![
+            rest(1.0),
+            (Vector3::x() * core::f64::consts::PI, 0.5),
+            rest(3.0),
+        ],
+    };
+    let run = simulate(&m);
+    let n = run.truth.len();
+    let mut samples: Vec<Sample> = (0..n)
+        .map(|k| Sample {
+            gyro_rad_s: run.gyro[k],
+            acc_m_s2: Some(run.acc[k]),
+            heading: (k % 150 == 0).then_some(HeadingInput::Magnetometer(run.mag[k])),
+            dt_s: DT,
+        })
+        .collect();
+    let push = 2000..2500;
+    for k in push.clone() {
+        let u = (k - push.start) as f64 / push.len() as f64;
+        let a_world = world::left() * 1.5 * (u * core::f64::consts::PI).sin().powi(2);
+        let f = samples[k].acc_m_s2.unwrap() + run.truth[k].inverse() * a_world;
+        samples[k].acc_m_s2 = Some(f);
+    }
+    let worst = |settings: &Settings| {
+        // After the first accelerometer window and heading sample.
+        smooth(settings, &samples)
+            .iter()
+            .zip(&run.truth)
+            .skip(20)
+            .map(|(a, b)| angle_between(a, b).to_degrees())
+            .fold(0.0, f64::max)
+    };
+    // The synthetic samples here are the exact rate over the preceding interval.
+    let settings = Settings {
+        trapezoidal_gyro: false,
+        ..Settings::default()
+    };
+    let ours = worst(&settings);
+    let one_sided = worst(&Settings {
+        smoother_static_window_s: 0.0,
+        ..settings
+    });
+    eprintln!("push: smoothed max {ours}°, one-sided {one_sided}°");
+    // Measured 0.10° (exact without the push): the push's gentle edges, under the
+    // spread gate, still reach both passes a little.
+    assert!(ours < 0.15, "smoothed max {ours}°");
+    assert!(
+        one_sided > 10.0 * ours,
+        "without the two-sided test {one_sided}° vs {ours}°"
+    );
+}

@@ -26,7 +26,7 @@ const MARGIN: usize = 1400;
 /// ([`sim_support::true_boundaries`]), ms.
 const BOUNDARY_TOLERANCE_MS: f64 = 20.0;
 /// Noise-free accuracy bound, degrees RMS (the target; the worst node
-/// measures 0.03°).
+/// measures 0.008°).
 const NOISE_FREE_LIMIT_DEG: f64 = 0.1;
 
 fn session(kind: GestureKind, errors: SensorErrors, seed: u64) -> Session {
@@ -119,12 +119,12 @@ fn noise_free_pitch_every_node_accuracy() {
             node.node,
             rms_deg(&gyro_only, &e.truth[g.start..g.end])
         );
-        // The sim's gyro samples are instantaneous rates: the filter's trapezoid and
-        // coning step integrates them to 0.02–0.04° over the pitch, where the
-        // rectangle rule above reaches 0.42°. What was left (0.22–0.30°) was gravity
-        // updates during slow motion, whose horizontal acceleration the |f| gate
-        // cannot see; the smoother now takes gravity only where the node is
-        // quasi-static on both sides of the sample.
+        // The sim's gyro samples are instantaneous rates: the rectangle rule above
+        // reaches 0.42° from the true start; the trapezoid with its coning term
+        // 0.02–0.04°, the filter's parabola-Simpson-coning step 0.001°. The rest of the
+        // former 0.22–0.30° was gravity updates during slow motion, whose horizontal
+        // acceleration the |f| gate cannot see; the smoother takes gravity only where
+        // the node is quasi-static on both sides of the sample.
         assert!(err < NOISE_FREE_LIMIT_DEG, "{:?}: {err}° RMS", node.node);
     }
 }

@@ -18,7 +18,7 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use super::covariance::{ErrorState, unit_row};
 use super::initial::{HeadingInput, heading_residual, shortest_arc};
-use super::integrate::rotation_increment;
+use super::integrate::{interval_increment, rotation_increment};
 use super::magnetic::{MagVerdict, MagneticReference};
 use super::rest::RestDetector;
 use super::{Counters, Flags, HeadingSource, Settings};
@@ -53,6 +53,9 @@ pub struct OrientationFilter {
     last_rate_rad_s: f64,
     /// The previous raw gyro sample, for trapezoidal integration.
     prev_gyro_rad_s: Option<Vector3<f64>>,
+    /// The raw gyro sample before that and the step after it, s, for the midpoint
+    /// parabola (used when the steps are equal).
+    prev2_gyro_rad_s: Option<(Vector3<f64>, f64)>,
     /// Largest bias-corrected rate since the previous heading sample, rad/s.
     max_rate_since_heading_rad_s: f64,
     tilt_known: bool,
@@ -90,6 +93,7 @@ impl OrientationFilter {
             since_heading_s: 0.0,
             last_rate_rad_s: 0.0,
             prev_gyro_rad_s: None,
+            prev2_gyro_rad_s: None,
             max_rate_since_heading_rad_s: 0.0,
             tilt_known: false,
             heading_known: false,
@@ -158,14 +162,19 @@ impl OrientationFilter {
         }
         let omega = gyro_rad_s - self.bias_rad_s;
         let prev = self.prev_gyro_rad_s.replace(*gyro_rad_s);
-        let step_rate = match prev {
+        let prev2 = core::mem::replace(&mut self.prev2_gyro_rad_s, prev.map(|p| (p, dt_s)));
+        let increment = match prev {
             Some(p) if self.settings.trapezoidal_gyro => {
                 let w0 = p - self.bias_rad_s;
-                (w0 + omega) * 0.5 + w0.cross(&omega) * (dt_s / 12.0)
+                // The parabola needs equal steps (a lost record lengthens one).
+                let before = prev2
+                    .filter(|(_, step)| (step - dt_s).abs() <= 1e-9 * dt_s)
+                    .map(|(w, _)| w - self.bias_rad_s);
+                interval_increment(before.as_ref(), &w0, &omega, dt_s)
             }
-            _ => omega,
+            _ => rotation_increment(&omega, dt_s),
         };
-        self.q *= rotation_increment(&step_rate, dt_s);
+        self.q *= increment;
         self.q.renormalize_fast();
         self.r = self.q.to_rotation_matrix().into_inner();
         self.s_sum += self.r * dt_s;
@@ -200,6 +209,7 @@ impl OrientationFilter {
     pub fn prime_gyro(&mut self, gyro_rad_s: &Vector3<f64>) {
         if gyro_rad_s.iter().all(|v| v.is_finite()) {
             self.prev_gyro_rad_s = Some(*gyro_rad_s);
+            self.prev2_gyro_rad_s = None;
         }
     }
 

@@ -27,6 +27,38 @@ pub fn rotation_increment(omega_body_rad_s: &Vector3<f64>, dt_s: f64) -> UnitQua
     UnitQuaternion::new_unchecked(Quaternion::from_parts(c, half * s_over_t))
 }
 
+/// The body-frame rotation over one interval of `dt_s` from instantaneous rate
+/// samples (rad/s, bias removed): `w0` at its start, `w1` at its end and, when known,
+/// `before`, the sample one step before `w0` (the same step).
+///
+/// With `before`, the rate is the parabola through the three samples: its midpoint
+/// value `ω_m = −⅛·ω₋₁ + ¾·ω₀ + ⅜·ω₁` and its integrals over the two half intervals,
+/// `Δθ₁ = (5ω₀ + 8ω_m − ω₁)·Δt/24` and `Δθ₂ = (−ω₀ + 8ω_m + 5ω₁)·Δt/24` (Simpson's
+/// rule in sum), give the rotation vector with the two-sample coning correction,
+/// `φ = Δθ₁ + Δθ₂ + ⅔·Δθ₁ × Δθ₂`. Without `before`, the trapezoid with its coning
+/// term, `φ = (ω₀ + ω₁)·Δt/2 + ω₀ × ω₁·Δt²/12`, exact only for a rate linear in time
+/// about a fixed axis. At a pitch's 100 rad/s changing over tens of milliseconds, the
+/// difference between the two is hundredths to tenths of a degree.
+#[inline]
+pub fn interval_increment(
+    before: Option<&Vector3<f64>>,
+    w0: &Vector3<f64>,
+    w1: &Vector3<f64>,
+    dt_s: f64,
+) -> UnitQuaternion<f64> {
+    let phi = match before {
+        Some(p) => {
+            let mid = p * -0.125 + w0 * 0.75 + w1 * 0.375;
+            let k = dt_s / 24.0;
+            let d1 = (w0 * 5.0 + mid * 8.0 - w1) * k;
+            let d2 = (mid * 8.0 + w1 * 5.0 - w0) * k;
+            d1 + d2 + d1.cross(&d2) * (2.0 / 3.0)
+        }
+        None => (w0 + w1) * (0.5 * dt_s) + w0.cross(w1) * (dt_s * dt_s / 12.0),
+    };
+    rotation_increment(&phi, 1.0)
+}
+
 /// Integrates the gyroscope alone from an initial orientation: no bias estimate, no
 /// correction. Drift is the point: it is the figure the filter must beat.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,6 +103,31 @@ mod tests {
             let ours = rotation_increment(&w, dt);
             let exact = UnitQuaternion::from_scaled_axis(w * dt);
             prop_assert!((ours.quaternion() - exact.quaternion()).norm() < 1e-14);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn interval_step_is_exact_for_a_fixed_axis_and_a_parabolic_rate(
+            axis in prop::array::uniform3(-1.0f64..1.0), c in prop::array::uniform3(-50.0f64..50.0)
+        ) {
+            // ω(t) = (c0 + c1·t/Δt + c2·(t/Δt)²)·axis: the parabola through the three
+            // samples is the rate itself, and about one axis the coning term vanishes,
+            // so the angle is the rate's integral exactly.
+            let axis = Vector3::from(axis);
+            prop_assume!(axis.norm() > 0.1);
+            let axis = axis.normalize();
+            let dt = 0.001;
+            let w = |u: f64| axis * (c[0] + c[1] * u + c[2] * u * u);
+            let q = interval_increment(Some(&w(-1.0)), &w(0.0), &w(1.0), dt);
+            let angle = (c[0] + c[1] / 2.0 + c[2] / 3.0) * dt;
+            let exact = UnitQuaternion::from_scaled_axis(axis * angle);
+            prop_assert!(angle_between(&q, &exact) < 1e-12);
+            // Without the sample before, the trapezoid: exact for a linear rate.
+            let lin = |u: f64| axis * (c[0] + c[1] * u);
+            let q = interval_increment(None, &lin(0.0), &lin(1.0), dt);
+            let exact = UnitQuaternion::from_scaled_axis(axis * (c[0] + c[1] / 2.0) * dt);
+            prop_assert!(angle_between(&q, &exact) < 1e-12);
         }
     }
 

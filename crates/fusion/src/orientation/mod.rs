@@ -5,7 +5,7 @@
 //! | `settings.rs` | [`Settings`], [`HeadingSource`]: every tunable, with its default |
 //! | `filter.rs` | [`OrientationFilter`]: the online error-state quaternion Kalman filter |
 //! | `covariance.rs` | [`ErrorState`]: attitude/bias error covariance, propagation, updates |
-//! | `integrate.rs` | [`rotation_increment`], [`GyroIntegrator`]: gyro integration, the gyro-only baseline |
+//! | `integrate.rs` | [`rotation_increment`], [`interval_increment`], [`GyroIntegrator`]: gyro integration, the gyro-only baseline |
 //! | `initial.rs` | [`orientation_at_rest`], [`HeadingInput`]: orientation from gravity and heading |
 //! | `rest.rs` | [`RestDetector`]: rest windows for the zero-rate bias update |
 //! | `magnetic.rs` | [`MagneticReference`]: magnetic-disturbance gate |
@@ -33,7 +33,7 @@ pub use covariance::ErrorState;
 pub use diagnostics::{Counters, Flags};
 pub use filter::OrientationFilter;
 pub use initial::{HeadingInput, heading_residual, orientation_at_rest, shortest_arc};
-pub use integrate::{GyroIntegrator, rotation_increment};
+pub use integrate::{GyroIntegrator, interval_increment, rotation_increment};
 pub use magnetic::{MagVerdict, MagneticReference};
 pub use rest::{RestDetector, RestWindow};
 pub use settings::{HeadingSource, Settings};

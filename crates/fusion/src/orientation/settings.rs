@@ -26,11 +26,12 @@ pub struct Settings {
     pub heading_source: HeadingSource,
     /// Where magnetic north lies in the world. Default: world +z.
     pub compass_frame: CompassFrame,
-    /// Integrate the gyro with the trapezoid rule plus the coning term,
-    /// `θ = (ω_{k−1} + ω_k)·Δt/2 + ω_{k−1} × ω_k·Δt²/12`, treating samples as
-    /// instantaneous rates (what calibration delivers); the thesis' rectangle rule
-    /// `θ = ω_k·Δt` lags by half a step, 3.5° at 7000 °/s and 1 kHz. Set false for
-    /// samples that are interval-average rates. Default true.
+    /// Integrate the gyro treating samples as instantaneous rates (what calibration
+    /// delivers): the parabola through the last three samples, Simpson's rule and
+    /// the two-sample coning correction ([`super::interval_increment`]; the trapezoid
+    /// with its coning term for the first interval or after an uneven step). The
+    /// thesis' rectangle rule `θ = ω_k·Δt` lags by half a step, 3.5° at 7000 °/s and
+    /// 1 kHz. Set false for samples that are interval-average rates. Default true.
     pub trapezoidal_gyro: bool,
     /// Gyroscope white-noise density, rad/s/√Hz. Default 0.002 rad/s/√Hz, about the
     /// quantisation plus white noise of the low-range gyro at 1 kHz (0.06 rad/s per
