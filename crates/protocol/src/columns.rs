@@ -14,7 +14,8 @@
 //! so the log order across kinds is never lost ([`BlockColumns::records`]).
 
 use crate::block::{
-    BLOCK_LEN, BlockError, BlockHeader, CRC_LEN, HEADER_LEN, PAYLOAD_BITS, check_sector,
+    BLOCK_LEN, BlockError, BlockHeader, CRC_LEN, HEADER_LEN, MAX_RECORDS_PER_BLOCK, PAYLOAD_BITS,
+    check_sector,
 };
 use crate::record::{
     ADC_BITS, COMPASS_RECORD_BITS, CompassRecord, IMU_RECORD_BITS, ImuRecord, META_RECORD_BITS,
@@ -28,10 +29,19 @@ pub const MAX_COMPASS_PER_BLOCK: usize = PAYLOAD_BITS / COMPASS_RECORD_BITS;
 /// The most meta records a block can hold.
 pub const MAX_META_PER_BLOCK: usize = PAYLOAD_BITS / META_RECORD_BITS;
 
+/// Rows per column: a power of two above every kind's maximum, so a row
+/// index masked with `COLUMN_CAP - 1` is always in bounds and the hot loop
+/// needs no bounds check (the layout check caps the real counts).
+const COLUMN_CAP: usize = 64;
+const _: () = assert!(MAX_RECORDS_PER_BLOCK <= COLUMN_CAP);
+
 /// First bit after the payload (the CRC's first bit).
 const END_BIT: usize = (BLOCK_LEN - CRC_LEN) * 8;
 /// The last bit at which any record can still start.
 const LAST_START_BIT: usize = END_BIT - MIN_RECORD_BITS;
+/// The last bit at which a record of every kind still fits (the longest,
+/// an inertial record, is checked for, so one check covers all).
+const LAST_IMU_START_BIT: usize = END_BIT - IMU_RECORD_BITS;
 const ADC_MASK: u64 = (1 << ADC_BITS) - 1;
 
 /// The 64 bits of `sector` from byte `byte`, big-endian. Every call site
@@ -48,20 +58,20 @@ fn be_u64_at(sector: &[u8; BLOCK_LEN], byte: usize) -> u64 {
 #[derive(Clone)]
 pub struct ImuColumns {
     len: usize,
-    time_ms: [u64; MAX_IMU_PER_BLOCK],
-    gyro: [[u16; MAX_IMU_PER_BLOCK]; 3],
-    acc: [[u16; MAX_IMU_PER_BLOCK]; 3],
-    slot: [u8; MAX_IMU_PER_BLOCK],
+    time_ms: [u64; COLUMN_CAP],
+    gyro: [[u16; COLUMN_CAP]; 3],
+    acc: [[u16; COLUMN_CAP]; 3],
+    slot: [u8; COLUMN_CAP],
 }
 
 impl Default for ImuColumns {
     fn default() -> Self {
         Self {
             len: 0,
-            time_ms: [0; MAX_IMU_PER_BLOCK],
-            gyro: [[0; MAX_IMU_PER_BLOCK]; 3],
-            acc: [[0; MAX_IMU_PER_BLOCK]; 3],
-            slot: [0; MAX_IMU_PER_BLOCK],
+            time_ms: [0; COLUMN_CAP],
+            gyro: [[0; COLUMN_CAP]; 3],
+            acc: [[0; COLUMN_CAP]; 3],
+            slot: [0; COLUMN_CAP],
         }
     }
 }
@@ -110,18 +120,8 @@ impl ImuColumns {
     /// Unpacks one record into row `i` from `head` (its first 57+ bits,
     /// left-aligned) and `tail` (its bits from 32 on, left-aligned).
     #[inline(always)]
-    fn put(
-        &mut self,
-        i: usize,
-        head: u64,
-        tail: u64,
-        slot: usize,
-        time_ms: u64,
-    ) -> Result<(), BlockError> {
-        if i >= MAX_IMU_PER_BLOCK {
-            // the layout check bounds every kind's count; kept for safety
-            return Err(BlockError::BadLayout);
-        }
+    fn put(&mut self, i: usize, head: u64, tail: u64, slot: usize, time_ms: u64) {
+        let i = i & (COLUMN_CAP - 1);
         let ch = |at: u32| (head >> (64 - at - ADC_BITS)) as u16 & ADC_MASK as u16;
         self.gyro[0][i] = ch(2);
         self.gyro[1][i] = ch(12);
@@ -132,7 +132,6 @@ impl ImuColumns {
         self.acc[2][i] = (tail >> (64 - 30)) as u16 & ADC_MASK as u16;
         self.time_ms[i] = time_ms;
         self.slot[i] = slot as u8;
-        Ok(())
     }
 }
 
@@ -140,22 +139,22 @@ impl ImuColumns {
 #[derive(Clone)]
 pub struct CompassColumns {
     len: usize,
-    time_ms: [u64; MAX_COMPASS_PER_BLOCK],
-    heading_decideg: [u16; MAX_COMPASS_PER_BLOCK],
-    pitch_decideg: [i16; MAX_COMPASS_PER_BLOCK],
-    roll_decideg: [i16; MAX_COMPASS_PER_BLOCK],
-    slot: [u8; MAX_COMPASS_PER_BLOCK],
+    time_ms: [u64; COLUMN_CAP],
+    heading_decideg: [u16; COLUMN_CAP],
+    pitch_decideg: [i16; COLUMN_CAP],
+    roll_decideg: [i16; COLUMN_CAP],
+    slot: [u8; COLUMN_CAP],
 }
 
 impl Default for CompassColumns {
     fn default() -> Self {
         Self {
             len: 0,
-            time_ms: [0; MAX_COMPASS_PER_BLOCK],
-            heading_decideg: [0; MAX_COMPASS_PER_BLOCK],
-            pitch_decideg: [0; MAX_COMPASS_PER_BLOCK],
-            roll_decideg: [0; MAX_COMPASS_PER_BLOCK],
-            slot: [0; MAX_COMPASS_PER_BLOCK],
+            time_ms: [0; COLUMN_CAP],
+            heading_decideg: [0; COLUMN_CAP],
+            pitch_decideg: [0; COLUMN_CAP],
+            roll_decideg: [0; COLUMN_CAP],
+            slot: [0; COLUMN_CAP],
         }
     }
 }
@@ -207,16 +206,13 @@ impl CompassColumns {
     }
 
     #[inline(always)]
-    fn put(&mut self, i: usize, head: u64, slot: usize, time_ms: u64) -> Result<(), BlockError> {
-        if i >= MAX_COMPASS_PER_BLOCK {
-            return Err(BlockError::BadLayout);
-        }
+    fn put(&mut self, i: usize, head: u64, slot: usize, time_ms: u64) {
+        let i = i & (COLUMN_CAP - 1);
         self.heading_decideg[i] = (head >> (64 - 18)) as u16;
         self.pitch_decideg[i] = (head >> (64 - 34)) as u16 as i16;
         self.roll_decideg[i] = (head >> (64 - 50)) as u16 as i16;
         self.time_ms[i] = time_ms;
         self.slot[i] = slot as u8;
-        Ok(())
     }
 }
 
@@ -224,20 +220,20 @@ impl CompassColumns {
 #[derive(Clone)]
 pub struct MetaColumns {
     len: usize,
-    time_ms: [u64; MAX_META_PER_BLOCK],
-    kind: [u8; MAX_META_PER_BLOCK],
-    payload: [u64; MAX_META_PER_BLOCK],
-    slot: [u8; MAX_META_PER_BLOCK],
+    time_ms: [u64; COLUMN_CAP],
+    kind: [u8; COLUMN_CAP],
+    payload: [u64; COLUMN_CAP],
+    slot: [u8; COLUMN_CAP],
 }
 
 impl Default for MetaColumns {
     fn default() -> Self {
         Self {
             len: 0,
-            time_ms: [0; MAX_META_PER_BLOCK],
-            kind: [0; MAX_META_PER_BLOCK],
-            payload: [0; MAX_META_PER_BLOCK],
-            slot: [0; MAX_META_PER_BLOCK],
+            time_ms: [0; COLUMN_CAP],
+            kind: [0; COLUMN_CAP],
+            payload: [0; COLUMN_CAP],
+            slot: [0; COLUMN_CAP],
         }
     }
 }
@@ -284,24 +280,15 @@ impl MetaColumns {
     /// Unpacks one record into row `i`; returns the records it reports
     /// lost on the node.
     #[inline(always)]
-    fn put(
-        &mut self,
-        i: usize,
-        head: u64,
-        tail: u64,
-        slot: usize,
-        time_ms: u64,
-    ) -> Result<u64, BlockError> {
-        if i >= MAX_META_PER_BLOCK {
-            return Err(BlockError::BadLayout);
-        }
+    fn put(&mut self, i: usize, head: u64, tail: u64, slot: usize, time_ms: u64) -> u64 {
+        let i = i & (COLUMN_CAP - 1);
         let kind = (head >> (64 - 8)) as u8 & 0x3F;
         let payload = tail >> (64 - 48);
         self.kind[i] = kind;
         self.payload[i] = payload;
         self.time_ms[i] = time_ms;
         self.slot[i] = slot as u8;
-        Ok(Meta::lost_in(kind, payload))
+        Meta::lost_in(kind, payload)
     }
 }
 
@@ -480,7 +467,7 @@ impl BlockColumns {
 
     /// A compass or meta record starting at `bit`, whose first bits are
     /// `head`: out of the hot loop, which keeps its registers for the
-    /// inertial records.
+    /// inertial records. Returns its length in bits.
     #[inline(never)]
     fn put_rare<C: Clock>(
         &mut self,
@@ -489,7 +476,7 @@ impl BlockColumns {
         head: u64,
         slot: usize,
         clock: C,
-    ) -> Result<(), BlockError> {
+    ) -> Result<usize, BlockError> {
         let byte = bit / 8;
         let shift = (bit % 8) as u32;
         if head >> 62 == RecordKind::Compass as u64 {
@@ -499,7 +486,7 @@ impl BlockColumns {
             let tail = be_u64_at(sector, byte + 4) << shift;
             let time_ms = clock.time_ms((tail >> (64 - 34)) as u16);
             let i = self.compass.len;
-            self.compass.put(i, head, slot, time_ms)?;
+            self.compass.put(i, head, slot, time_ms);
             self.compass.len = i + 1;
         } else {
             if bit + META_RECORD_BITS > END_BIT {
@@ -509,10 +496,11 @@ impl BlockColumns {
             let tail = be_u64_at(sector, byte + 3) << shift;
             let time_ms = clock.time_ms((head >> (64 - 24)) as u16);
             let i = self.meta.len;
-            self.lost_on_node += self.meta.put(i, head, tail, slot, time_ms)?;
+            self.lost_on_node += self.meta.put(i, head, tail, slot, time_ms);
             self.meta.len = i + 1;
+            return Ok(META_RECORD_BITS);
         }
-        Ok(())
+        Ok(COMPASS_RECORD_BITS)
     }
 
     /// Time of the record in the last of `count` slots (0 if none): the
@@ -545,35 +533,50 @@ impl BlockColumns {
         // only the two counts of the common kinds live in registers; the
         // rare compass and meta records update their columns in place
         let (mut n_high, mut n_low) = (0, 0);
+        let count = usize::from(record_count);
+        if count > MAX_RECORDS_PER_BLOCK {
+            return Err(BlockError::BadLayout);
+        }
         let mut bit = HEADER_LEN * 8;
-        for slot in 0..usize::from(record_count) {
-            if bit > LAST_START_BIT {
-                return Err(BlockError::BadLayout);
-            }
-            let byte = bit / 8;
-            let shift = (bit % 8) as u32;
-            // 57 bits or more of the record, left-aligned
-            let head = be_u64_at(sector, byte) << shift;
-            let code = head >> 62;
-            if code < 2 {
-                if bit + IMU_RECORD_BITS > END_BIT {
-                    return Err(BlockError::BadLayout);
+        let mut slot = 0;
+        while slot < count {
+            // the hot loop: inertial records while every kind still fits
+            while slot < count && bit <= LAST_IMU_START_BIT {
+                let byte = bit / 8;
+                let shift = (bit % 8) as u32;
+                // 57 bits or more of the record, left-aligned
+                let head = be_u64_at(sector, byte) << shift;
+                let code = head >> 62;
+                if code >= 2 {
+                    break;
                 }
                 // record bits 32..89
                 let tail = be_u64_at(sector, byte + 4) << shift;
                 let time_ms = clock.time_ms((tail >> (64 - 46)) as u16);
                 if code == 0 {
-                    self.high.put(n_high, head, tail, slot, time_ms)?;
+                    self.high.put(n_high, head, tail, slot, time_ms);
                     n_high += 1;
                 } else {
-                    self.low.put(n_low, head, tail, slot, time_ms)?;
+                    self.low.put(n_low, head, tail, slot, time_ms);
                     n_low += 1;
                 }
                 bit += IMU_RECORD_BITS;
-            } else {
-                self.put_rare(sector, bit, head, slot, clock)?;
-                bit += RecordKind::from_code(code as u8).bit_len();
+                slot += 1;
             }
+            if slot == count {
+                break;
+            }
+            // a compass or meta record, or the end of the payload
+            if bit > LAST_START_BIT {
+                return Err(BlockError::BadLayout);
+            }
+            let head = be_u64_at(sector, bit / 8) << (bit % 8);
+            if head >> 62 < 2 {
+                // an inertial record that no longer fits
+                return Err(BlockError::BadLayout);
+            }
+            bit += self.put_rare(sector, bit, head, slot, clock)?;
+            slot += 1;
         }
         self.high.len = n_high;
         self.low.len = n_low;
