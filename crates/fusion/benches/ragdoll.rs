@@ -118,8 +118,7 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
-    // The same without joint limits (the configuration of the accuracy tests): fewer
-    // joint rows for the solver.
+    // The same without joint limits: fewer joint rows for the solver.
     let mut open = skeleton.clone();
     open.set_limits_enabled(false);
     let mut free_open = Ragdoll::new(open.clone(), RagdollSettings::default(), DT).expect("builds");

@@ -1,6 +1,7 @@
 //! The ragdoll, the pose-reset ragdoll and the direct Newton–Euler path on the
-//! simulator's noise-free pitch (perfect calibration and placement, ideal orientations),
-//! against its exact truth.
+//! simulator's noise-free pitch and swing (perfect calibration and placement, ideal
+//! orientations), against their exact truth: the free ragdoll with the default joint
+//! limits on, the swing with the bat in the hand.
 
 use inkine_frames::Orientation;
 use inkine_fusion::angles::{angle_series, wrap_pi};
@@ -8,8 +9,8 @@ use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
 use inkine_fusion::kinetics::{FusionOutput, GestureInput, NodeStream};
 use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
 use inkine_fusion::skeleton::{
-    HeldMass, JointDofs, JointKind, JointLimits, JointModel, NodePlacement, RootMount, SegmentKind,
-    SegmentModel, Skeleton,
+    BatModel, Handedness, HeldMass, JointDofs, JointKind, JointLimits, JointModel, NodePlacement,
+    RootMount, SegmentKind, SegmentModel, Skeleton,
 };
 use inkine_sim::body::Segment;
 use inkine_sim::gesture::GestureKind;
@@ -53,8 +54,9 @@ fn orientation(m: &Matrix3<f64>) -> Orientation {
 }
 
 /// The fusion skeleton with the simulated athlete's own parameters (the athlete's
-/// measured anthropometrics, in the fusion's segment frames), a free root (the pitcher
-/// strides) and the ball in the hand.
+/// measured anthropometrics, in the fusion's segment frames), the default joint limits
+/// (on), a free root (the pitcher strides) and the ball in the hand, or for a swing the
+/// fusion's default bat.
 fn skeleton_of(session: &Session) -> Skeleton {
     let q = q_isb();
     let model = &session.truth[0].model;
@@ -85,10 +87,20 @@ fn skeleton_of(session: &Session) -> Skeleton {
     let joint = |kind, dofs| JointModel {
         kind,
         dofs,
-        limits: JointLimits::none(),
+        limits: JointLimits::defaults(kind),
     };
     let hand = body.segment(Segment::Hand);
     let ball_i = 2.0 / 5.0 * BALL_MASS_KG * BALL_RADIUS_M * BALL_RADIUS_M;
+    let held = if session.truth[0].kind() == GestureKind::Swing {
+        HeldMass::bat(&BatModel::default(), 4, hand.length_m, Handedness::Right)
+    } else {
+        HeldMass {
+            segment: 4,
+            mass_kg: BALL_MASS_KG,
+            position_m: q.transpose() * Vector3::new(BALL_RADIUS_M, -1.3 * hand.length_m, 0.0),
+            inertia_kg_m2: Matrix3::identity() * ball_i,
+        }
+    };
     Skeleton {
         segments,
         joints: vec![
@@ -100,12 +112,7 @@ fn skeleton_of(session: &Session) -> Skeleton {
         ],
         ground_pivot_world_m: Vector3::new(0.0, body.hip_height_m, 0.0),
         gravity_world_m_s2: model.gravity_m_s2,
-        held: Some(HeldMass {
-            segment: 4,
-            mass_kg: BALL_MASS_KG,
-            position_m: q.transpose() * Vector3::new(BALL_RADIUS_M, -1.3 * hand.length_m, 0.0),
-            inertia_kg_m2: Matrix3::identity() * ball_i,
-        }),
+        held: Some(held),
         root: RootMount::Free,
     }
 }
@@ -119,8 +126,14 @@ struct Case {
 /// The noise-free pitch from `before_release_s` before ball release to `after_s` after,
 /// sampled at 1 kHz: ideal node outputs and orientations, and the truth.
 fn noise_free_pitch(before_release_s: f64, after_s: f64) -> Case {
+    noise_free(GestureKind::Pitch, before_release_s, after_s)
+}
+
+/// A noise-free gesture from `before_s` before its key instant (ball release, or the
+/// swing's bat-speed peak) to `after_s` after.
+fn noise_free(kind: GestureKind, before_release_s: f64, after_s: f64) -> Case {
     let scenario = Scenario {
-        gestures: vec![GestureKind::Pitch],
+        gestures: vec![kind],
         errors: SensorErrors::none(),
         lead_in_s: 1.0,
         rest_s: 1.0,
@@ -129,7 +142,7 @@ fn noise_free_pitch(before_release_s: f64, after_s: f64) -> Case {
     let session = scenario.build();
     let skeleton = skeleton_of(&session);
     let gt = &session.truth[0];
-    let release = gt.instants().release_s.expect("a pitch releases the ball");
+    let release = gt.instants().release_s.unwrap_or(gt.instants().peak_s);
     let t0 = release - before_release_s;
     let n = ((before_release_s + after_s) / DT).round() as usize;
     let mut nodes = vec![NodeStream::default(); 5];
@@ -152,7 +165,7 @@ fn noise_free_pitch(before_release_s: f64, after_s: f64) -> Case {
         sample_period_s: DT,
         nodes,
         correction_samples: (0..n).step_by(150).collect(),
-        release_sample: Some(release_sample),
+        release_sample: (kind == GestureKind::Pitch).then_some(release_sample),
     };
     Case {
         skeleton,
@@ -355,4 +368,62 @@ fn pitch_metrics_match_the_truth_on_noise_free_data() {
     assert!((m.peak_shoulder_internal_rotation_n_m.0 - ir).abs() < 0.005 * ir.abs());
     assert!((m.peak_shoulder_distraction_n.0 - compression).abs() < 0.005 * compression.abs());
     assert_eq!(m.ball_release_index, 250);
+}
+
+#[test]
+fn swing_carries_the_bat_and_predicts_its_speed() {
+    // From 0.25 s before the bat-speed peak to 0.05 s after.
+    let case = noise_free(GestureKind::Swing, 0.25, 0.05);
+    let direct =
+        fuse_direct(&case.skeleton, &case.input, &KineticsSettings::default()).expect("fuses");
+    let mut ragdoll =
+        Ragdoll::new(case.skeleton.clone(), RagdollSettings::default(), DT).expect("builds");
+    let free = ragdoll.fuse(&case.input).expect("fuses");
+    for (name, out, tolerance_pct) in [("direct", &direct, 0.1), ("free ragdoll", &free, 1.5)] {
+        let f = figures(&case, out, 1);
+        report(&format!("swing, {name}"), &f);
+        // The wrist, elbow and shoulder carry the bat: its 0.88 kg dominate their loads.
+        for j in 2..5 {
+            assert!(
+                f.force_pct[j] < tolerance_pct && f.moment_pct[j] < tolerance_pct,
+                "{name}: joint {j} force {:.3} %, moment {:.3} % RMS of peak",
+                f.force_pct[j],
+                f.moment_pct[j]
+            );
+        }
+    }
+    // Without the bat the wrist would miss most of its load.
+    let mut bare = case.skeleton.clone();
+    bare.held = None;
+    let without = fuse_direct(&bare, &case.input, &KineticsSettings::default()).expect("fuses");
+    assert!(figures(&case, &without, 1).force_pct[4] > 30.0);
+
+    let n = case.input.len();
+    let m =
+        inkine_fusion::stats::swing_metadata(&case.skeleton, &direct, 0, n - 1).expect("a hand");
+    let truth_at = &case.truth[m.impact_index];
+    let hand_truth = v3(truth_at.segments[4].com_vel_m_s).norm();
+    let bat_truth = truth_at.held_speed_m_s;
+    let (bat_peak_truth, bat_peak_k) = case
+        .truth
+        .iter()
+        .map(|t| t.held_speed_m_s)
+        .enumerate()
+        .fold((0.0, 0), |b, (k, v)| if v > b.0 { (v, k) } else { b });
+    eprintln!(
+        "swing: impact {} (truth bat peak {bat_peak_k}), bat {:.2} m/s (truth {bat_truth:.2}, peak {bat_peak_truth:.2}), hand {:.2} m/s (truth {hand_truth:.2}), hand {:.1} % of bat",
+        m.impact_index,
+        m.predicted_bat_speed_m_s,
+        m.hand_speed_at_impact_m_s,
+        m.hand_percent_of_bat_speed
+    );
+    assert!((m.predicted_bat_speed_m_s - bat_truth).abs() < 0.005 * bat_truth);
+    assert!((m.hand_speed_at_impact_m_s - hand_truth).abs() < 0.005 * hand_truth);
+    assert!(
+        (m.hand_percent_of_bat_speed - 100.0 * hand_truth / bat_truth).abs() < 0.5,
+        "{m:?}"
+    );
+    // A free swing (no ball): impact is the hand's speed peak, near the bat's.
+    assert!(m.efficiency > 0.999);
+    assert!((m.bat_minus_hand_peak_s).abs() < 0.05);
 }

@@ -22,7 +22,7 @@ mod convert;
 pub mod world;
 
 pub use world::{
-    EngineSettings, SkeletonWorld, finalize_mass_properties, integration_parameters, rapier_joints,
+    EngineSettings, SkeletonWorld, finalize_mass_properties, integration_parameters, rapier_joint,
     segment_body,
 };
 

@@ -6,22 +6,24 @@
 //! between jointed segments disabled.
 //!
 //! # Joint limits on Rapier
-//! Rapier's impulse joints offer per-axis angle limits (exact for one axis at a time:
-//! the angle is `2·atan2(q_i, q_w)` of the relative rotation, the twist about that axis)
-//! and one *symmetric* cone (`coupled_axes` on the two swing axes, limiting the angle
-//! between the joint frames' X axes). The thesis' shoulder has an asymmetric cone and a
-//! plane range, so it is built from three joints between the same two bodies:
-//! 1. the ball joint proper (linear axes locked) with the twist limit on its X axis (the
-//!    humeral long axis, pointing distally) and the symmetric cone, whose axis on the
-//!    chest is turned about the antero-posterior axis to the middle of the asymmetric
-//!    range and whose half-angle is half its width — so the swing about that axis is held
-//!    inside [min, max] exactly, and swings in other directions within the same angle;
-//! 2. a limit-only joint (no locked axes) holding the plane of elevation, the twist
-//!    about the chest's vertical axis, inside its range.
+//! One impulse joint per anatomical joint. Rapier's impulse-joint angle limit on axis i
+//! of the joint frame is `2·atan2(q_i, q_w)` of the relative rotation
+//! `q = (rot1·frame1)⁻¹(rot2·frame2)`, and the thesis' limits are angles about the three
+//! axes of a joint relative to a reference pose (`skeleton::limits`), so each skeleton
+//! joint maps onto one Rapier joint directly:
+//! - the distal frame (`local_frame2`) has X along the distal long axis pointing
+//!   distally (segment −y), Y anterior (+z), Z to the right (−x, ISB Z);
+//! - the proximal frame (`local_frame1`) is the same axes turned by the joint's
+//!   reference, `reference · frame2` in the proximal segment, so q is the rotation away
+//!   from the reference, in the joint axes;
+//! - a ball joint locks the three linear axes and limits AngX (twist), AngY (cone) and
+//!   AngZ (plane, or the elbow's flexion) with the configured ranges; a hinge is
+//!   Rapier's revolute joint with its limit.
 //!
-//! The elbow's flexion limit likewise rides on a second limit-only joint (two per-axis
-//! limits in one Rapier joint interact, upstream issue dimforge/rapier#937). Limit-only
-//! joints carry no reaction force: the locked rows all sit in the first joint.
+//! The previous layout (a symmetric `coupled_axes` cone turned to the middle of the
+//! asymmetric range, plus limit-only joints for the shoulder plane and the elbow
+//! flexion) had the same number of limit rows but two more joints for the solver to
+//! assemble every substep, which cost about 15 % of the step.
 
 use nalgebra::{Matrix3, Vector3};
 use rapier3d_f64::prelude::*;
@@ -39,15 +41,18 @@ pub struct EngineSettings {
     /// Warm-start the joint rows from the previous step.
     pub warmstart_joints: bool,
     /// Factor on the segments' rotational inertia *inside the engine*. The kinetics
-    /// always use the skeleton's true inertia; the engine's only decides how the solver
-    /// splits a joint correction between rotation and translation. The gyro measures
-    /// rotation far better than the twice-integrated accelerometer measures
-    /// translation, so a factor above 1 lets the solver fix the joints mostly by moving
-    /// the segments rather than by turning them. Measured on the simulator's noise-free
-    /// pitch (free ragdoll, 4 iterations): factor 1 gives 1.75 % wrist-force error and
-    /// 7.5° on the hand, factor 100 gives 0.07 % and 0.31°, factor 1000 0.03 % and
-    /// 0.13° — but the larger the factor, the less the joints correct a drifting
-    /// orientation, so the default is 100.
+    /// always use the skeleton's true inertia (they never read the engine's mass
+    /// properties); the engine's only decides how the solver splits a joint correction
+    /// between rotation and translation, because the angular velocity is overwritten
+    /// from the gyro before every step and only the solver's own correction ever acts
+    /// through the inertia. The gyro measures rotation far better than the
+    /// twice-integrated accelerometer measures translation, so a factor above 1 lets the
+    /// solver fix the joints mostly by moving the segments rather than by turning them.
+    /// Measured on the simulator's noise-free pitch (free ragdoll, 4 iterations):
+    /// factor 1 gives 1.75 % wrist-force error and 7.5° on the hand, factor 100 gives
+    /// 0.07 % and 0.31°, factor 1000 0.03 % and 0.13° — but the larger the factor, the
+    /// less the joints (and limits) correct a drifting or impossible orientation, so the
+    /// default is 100.
     pub solver_inertia_scale: f64,
 }
 
@@ -106,9 +111,9 @@ pub fn finalize_mass_properties(world: &mut PhysicsWorld) {
     }
 }
 
-/// The joint axes of a ball joint in segment coordinates: X along the distal long axis
-/// pointing distally (segment −y), Y anterior (+z), Z to the right (−x, ISB Z).
-fn ball_frame() -> Orientation {
+/// The joint axes in segment coordinates: X along the distal long axis pointing
+/// distally (segment −y), Y anterior (+z), Z to the right (−x, ISB Z).
+fn joint_axes() -> Orientation {
     #[rustfmt::skip]
     let m = Matrix3::new(
         0.0, 0.0, -1.0,
@@ -118,93 +123,54 @@ fn ball_frame() -> Orientation {
     Orientation::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
 }
 
-/// Joint axes with X along the proximal vertical (segment +y), for the plane limit.
-fn vertical_frame() -> Orientation {
-    #[rustfmt::skip]
-    let m = Matrix3::new(
-        0.0, 0.0, 1.0,
-        1.0, 0.0, 0.0,
-        0.0, 1.0, 0.0,
-    );
-    Orientation::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
-}
-
 fn range(r: &AngleRange) -> [f64; 2] {
     [r.min_rad, r.max_rad]
 }
 
-/// The Rapier joints realising one skeleton joint (the first one carries the locked
-/// rows). `anchor1` is the joint centre in the proximal body's frame.
-pub fn rapier_joints(joint: &JointModel, anchor1_m: &Vector3<f64>) -> Vec<GenericJoint> {
+/// The Rapier joint realising one skeleton joint (module docs). `anchor1` is the joint
+/// centre in the proximal body's frame.
+pub fn rapier_joint(joint: &JointModel, anchor1_m: &Vector3<f64>) -> GenericJoint {
     let a1 = to_vector(anchor1_m);
-    let a2 = Vector::ZERO;
     let limits = joint.limits;
     let on = limits.enabled;
     match joint.dofs {
-        JointDofs::Fixed => vec![
-            FixedJointBuilder::new()
-                .local_anchor1(a1)
-                .local_anchor2(a2)
-                .contacts_enabled(false)
-                .build()
-                .into(),
-        ],
+        JointDofs::Fixed => FixedJointBuilder::new()
+            .local_anchor1(a1)
+            .local_anchor2(Vector::ZERO)
+            .contacts_enabled(false)
+            .build()
+            .into(),
         JointDofs::Hinge { axis_segment } => {
             let mut b = RevoluteJointBuilder::new(to_vector(&axis_segment))
                 .local_anchor1(a1)
-                .local_anchor2(a2)
+                .local_anchor2(Vector::ZERO)
                 .contacts_enabled(false);
             if let (true, Some(f)) = (on, limits.flexion) {
                 b = b.limits(range(&f));
             }
-            vec![b.build().into()]
+            b.build().into()
         }
         JointDofs::Ball => {
-            let f = ball_frame();
-            let frame2 = to_pose(&Vector3::zeros(), &f);
-            let mut frame1 = to_pose(anchor1_m, &f);
-            let mut main = GenericJointBuilder::new(JointAxesMask::LOCKED_SPHERICAL_AXES)
+            let axes = joint_axes();
+            let mut b = GenericJointBuilder::new(JointAxesMask::LOCKED_SPHERICAL_AXES)
+                .local_frame1(to_pose(anchor1_m, &(limits.reference * axes)))
+                .local_frame2(to_pose(&Vector3::zeros(), &axes))
                 .contacts_enabled(false);
             if on {
-                if let Some(t) = limits.twist {
-                    main = main.limits(JointAxis::AngX, range(&t));
-                }
-                if let Some(c) = limits.cone {
-                    // Turn the chest-side X axis about the antero-posterior axis (segment +z)
-                    // to the middle of the asymmetric range; the cone half-angle is half its width.
-                    let turn = Orientation::from_axis_angle(&Vector3::z_axis(), c.centre_rad());
-                    frame1 = to_pose(anchor1_m, &(turn * f));
-                    main = main
-                        .coupled_axes(JointAxesMask::ANG_Y | JointAxesMask::ANG_Z)
-                        .limits(JointAxis::AngY, [0.0, c.half_width_rad()]);
-                }
-            }
-            let mut out: Vec<GenericJoint> =
-                vec![main.local_frame1(frame1).local_frame2(frame2).build()];
-            if on {
-                if let Some(fl) = limits.flexion {
-                    out.push(
-                        GenericJointBuilder::new(JointAxesMask::empty())
-                            .local_frame1(to_pose(anchor1_m, &f))
-                            .local_frame2(frame2)
-                            .limits(JointAxis::AngZ, range(&fl))
-                            .contacts_enabled(false)
-                            .build(),
-                    );
-                }
-                if let Some(p) = limits.plane {
-                    let v = vertical_frame();
-                    out.push(
-                        GenericJointBuilder::new(JointAxesMask::empty())
-                            .local_frame1(to_pose(anchor1_m, &v))
-                            .local_frame2(to_pose(&Vector3::zeros(), &v))
-                            .limits(JointAxis::AngX, range(&p))
-                            .contacts_enabled(false)
-                            .build(),
-                    );
+                // The elbow's flexion and the shoulder's plane share the Z axis; a
+                // joint sets at most one of them.
+                let z = limits.plane.or(limits.flexion);
+                for (axis, r) in [
+                    (JointAxis::AngX, limits.twist),
+                    (JointAxis::AngY, limits.cone),
+                    (JointAxis::AngZ, z),
+                ] {
+                    if let Some(r) = r {
+                        b = b.limits(axis, range(&r));
+                    }
                 }
             }
-            out
+            b.build()
         }
     }
 }
@@ -269,9 +235,9 @@ impl SkeletonWorld {
             } else {
                 (bodies[i - 1], skeleton.segments[i - 1].distal_joint_m)
             };
-            for joint in rapier_joints(j, &anchor1) {
-                world.impulse_joints.insert(parent, bodies[i], joint, true);
-            }
+            world
+                .impulse_joints
+                .insert(parent, bodies[i], rapier_joint(j, &anchor1), true);
         }
         Self {
             world,

@@ -5,8 +5,8 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::table::de_leva_trunk;
 use super::{
-    BodyTable, JointDofs, JointKind, JointLimits, JointModel, SegmentKind, SegmentModel,
-    SessionPlacement, Skeleton, SkeletonError, parallel_axis, table_row,
+    BatModel, BodyTable, HeldMass, JointDofs, JointKind, JointLimits, JointModel, SegmentKind,
+    SegmentModel, SessionPlacement, Skeleton, SkeletonError, parallel_axis, table_row,
 };
 
 /// Sex, which selects the de Leva columns (Winter has one set).
@@ -92,7 +92,7 @@ fn diagonal_inertia(mass_kg: f64, length_m: f64, r: (f64, f64, f64)) -> Matrix3<
 impl Skeleton {
     /// The five-segment pitching skeleton (waist, chest, upper arm, forearm, hand) of a
     /// player, from a body table and the session's node placement, with the thesis'
-    /// joints and limits (see [`JointLimits::thesis`]), standing with its waist pivot at
+    /// joints and default limits (see [`JointLimits::defaults`], mirrored for a left arm), standing with its waist pivot at
     /// the hip-joint midpoint (0.53 of height above the ground origin).
     ///
     /// # Errors
@@ -190,6 +190,13 @@ impl Skeleton {
         // Flexion axis: ISB Z points to the right (segment −x) for a right arm; mirror it
         // for a left arm so that flexion stays positive anteriorly.
         let flexion_axis = Vector3::new(side, 0.0, 0.0);
+        let limits = |joint: JointKind| {
+            let l = JointLimits::defaults(joint);
+            match anthro.handedness {
+                Handedness::Right => l,
+                Handedness::Left => l.mirrored(),
+            }
+        };
         let joints = vec![
             JointModel {
                 kind: JointKind::WaistGround,
@@ -206,19 +213,19 @@ impl Skeleton {
             JointModel {
                 kind: JointKind::Shoulder,
                 dofs: JointDofs::Ball,
-                limits: JointLimits::thesis(JointKind::Shoulder),
+                limits: limits(JointKind::Shoulder),
             },
             JointModel {
                 kind: JointKind::Elbow,
                 dofs: JointDofs::Ball,
-                limits: JointLimits::thesis(JointKind::Elbow),
+                limits: limits(JointKind::Elbow),
             },
             JointModel {
                 kind: JointKind::Wrist,
                 dofs: JointDofs::Hinge {
                     axis_segment: flexion_axis,
                 },
-                limits: JointLimits::thesis(JointKind::Wrist),
+                limits: limits(JointKind::Wrist),
             },
         ];
         let skeleton = Skeleton {
@@ -231,6 +238,33 @@ impl Skeleton {
         };
         skeleton.validate()?;
         Ok(skeleton)
+    }
+}
+
+impl Skeleton {
+    /// The batting skeleton: [`Skeleton::pitcher`] with `bat` held in the hand of the
+    /// batting (top-hand) side for the whole gesture ([`HeldMass::bat`]).
+    ///
+    /// # Errors
+    /// As [`Skeleton::pitcher`].
+    pub fn batter(
+        anthro: &Anthropometrics,
+        table: BodyTable,
+        placement: &SessionPlacement,
+        bat: &BatModel,
+    ) -> Result<Self, SkeletonError> {
+        let mut s = Self::pitcher(anthro, table, placement)?;
+        let hand = s
+            .index_of(SegmentKind::Hand)
+            .ok_or(SkeletonError::Chain("no hand"))?;
+        s.held = Some(HeldMass::bat(
+            bat,
+            hand,
+            s.segments[hand].length_m,
+            anthro.handedness,
+        ));
+        s.validate()?;
+        Ok(s)
     }
 }
 

@@ -1,24 +1,54 @@
-//! Joint ranges of motion as configuration, with the thesis' values as defaults
-//! (§4.1.4): shoulder cone [−π/2, −π/16], twist [−π/2, π/2], plane [−π/4, 7π/8]; elbow
-//! twist [−π/2, π/2], flexion [0, π]; wrist hinge [−π/2, π/2].
+//! Joint ranges of motion as configuration. The thesis' values (§4.1.4): shoulder cone
+//! [−π/2, −π/16], twist [−π/2, π/2], plane [−π/4, 7π/8]; elbow twist [−π/2, π/2],
+//! flexion [0, π]; wrist hinge [−π/2, π/2] ([`JointLimits::thesis`]).
 //!
-//! The angles are measured in the joint's own axes, for the right arm:
-//! - **twist**: rotation of the distal segment about its long axis (pointing distally,
-//!   segment −y), internal rotation positive for the humerus;
-//! - **flexion**: rotation about the mediolateral axis pointing right (ISB Z, segment
-//!   −x), positive anteriorly (elbow flexion, wrist flexion);
-//! - **cone**: swing of the distal long axis about the proximal antero-posterior axis
-//!   (segment +z); negative values raise the right arm sideways (abduction), so the
-//!   thesis' cone [−π/2, −π/16] is 11.25°–90° of abduction;
-//! - **plane**: rotation about the proximal vertical axis (segment +y), the plane of
-//!   elevation, [−π/4, 7π/8] from 45° behind to 157.5° across the front.
+//! The thesis measures every angle "relative to the initial reference" of its Fig. 4.3,
+//! one angle about each of three axes. Rapier's impulse-joint limits are exactly that:
+//! axis i of the joint frame carries the angle `2·atan2(q_i, q_w)` of the relative
+//! rotation q from the reference (the rotation's Rodrigues vector, component by
+//! component: the three limits bound a box of tan(θ/2)·axis). So a joint's limits here
+//! are its [`JointLimits::reference`] (the distal segment's orientation in the proximal
+//! segment's frame at which every angle is 0) plus one range per axis of the joint
+//! frame (right arm):
+//! - **twist** about X, the distal long axis pointing distally (segment −y), internal
+//!   rotation positive for the humerus, pronation for the forearm;
+//! - **cone** about Y, the antero-posterior axis (segment +z): swing of the long axis
+//!   sideways, negative raising the right arm away from the body (abduction);
+//! - **plane** (shoulder) and **flexion** (elbow, and the wrist's hinge) about Z, the
+//!   mediolateral axis to the right (ISB Z, segment −x), positive anteriorly.
 //!
-//! How these map onto Rapier (which has only a *symmetric* cone, `coupled_axes`, plus
-//! per-axis limits that are exact one axis at a time) is documented in
-//! `ragdoll::world`.
+//! Each angle is exact for a rotation about its own axis; for combined rotations the box
+//! is the documented approximation (the axes interact as the Rodrigues components do).
+//!
+//! # The defaults ([`JointLimits::defaults`])
+//! With the thesis' hanging-arm reference the thesis' shoulder ranges exclude the
+//! hanging arm itself (cone −π/16 is 11° of abduction). With a reference chosen for it,
+//! the simulator's fastball still leaves them: over every rotation of the simulated
+//! pitch, swing and arm roll (rest poses included) the best reference still leaves the
+//! pitch's twist (about 182° needed against the thesis' 180°) and cone (87° against
+//! 78.75°) ranges, by 4° at best, and pitch, swing and arm roll together by 15°; the
+//! plane's 202.5° holds them. The defaults therefore keep the thesis' plane range, widen
+//! the twist and the cone by 30° on each side (twist ±120°, cone [−120°, 18.75°]), and
+//! take the reference that leaves the largest margin to every range over those gestures
+//! (10.4°, found by a random search over rotations refined by pattern search;
+//! `tests/ragdoll_limits.rs` checks every simulated pose against the joints Rapier
+//! gets, whose margin is smaller on other seeds of the simulator's variability). The
+//! elbow's and wrist's thesis ranges hold every simulated pose with the neutral
+//! reference (10° margin, the straight rest arm's flexion) and are kept as they are.
+//!
+//! A left arm is the mirror image across the sagittal plane: the same reference and
+//! ranges mirrored ([`JointLimits::mirrored`]), so equal numbers mean equal anatomy.
+//! How the limits become Rapier joints is in `ragdoll::world`.
 
 use super::JointKind;
 use core::f64::consts::PI;
+use inkine_frames::Orientation;
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+/// The default shoulder reference as a rotation vector (segment axes, rad): the humerus
+/// abducted and flexed between the rest pose and the throwing pose (see the module
+/// docs for how it was chosen).
+const SHOULDER_REFERENCE_ROTVEC_RAD: [f64; 3] = [-0.604_994_48, -0.669_130_35, 0.104_476_49];
 
 /// A closed range of an angle, rad.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,6 +98,9 @@ pub struct ShoulderLimits {
 pub struct JointLimits {
     /// Whether the free ragdoll enforces these limits.
     pub enabled: bool,
+    /// The distal segment's orientation in the proximal segment's frame at which every
+    /// angle is zero (the thesis' "initial reference", its Fig. 4.3).
+    pub reference: Orientation,
     /// Axial rotation of the distal segment.
     pub twist: Option<AngleRange>,
     /// Flexion (hinge angle for a hinge joint).
@@ -80,9 +113,10 @@ pub struct JointLimits {
 
 impl JointLimits {
     /// No limits at all.
-    pub const fn none() -> Self {
+    pub fn none() -> Self {
         Self {
             enabled: false,
+            reference: Orientation::identity(),
             twist: None,
             flexion: None,
             cone: None,
@@ -90,12 +124,15 @@ impl JointLimits {
         }
     }
 
-    /// The thesis' limits (§4.1.4) for a joint, enabled.
+    /// The thesis' limits (§4.1.4) for a joint, enabled, about the neutral pose (the
+    /// hanging arm). For the right arm.
     pub fn thesis(joint: JointKind) -> Self {
         let half = PI / 2.0;
+        let reference = Orientation::identity();
         match joint {
             JointKind::Shoulder => Self {
                 enabled: true,
+                reference,
                 cone: Some(AngleRange::new(-half, -PI / 16.0)),
                 twist: Some(AngleRange::new(-half, half)),
                 plane: Some(AngleRange::new(-PI / 4.0, 7.0 * PI / 8.0)),
@@ -103,6 +140,7 @@ impl JointLimits {
             },
             JointKind::Elbow => Self {
                 enabled: true,
+                reference,
                 twist: Some(AngleRange::new(-half, half)),
                 flexion: Some(AngleRange::new(0.0, PI)),
                 cone: None,
@@ -110,12 +148,55 @@ impl JointLimits {
             },
             JointKind::Wrist => Self {
                 enabled: true,
+                reference,
                 flexion: Some(AngleRange::new(-half, half)),
                 twist: None,
                 cone: None,
                 plane: None,
             },
             JointKind::WaistGround | JointKind::Trunk | JointKind::Grip => Self::none(),
+        }
+    }
+
+    /// The default limits of a joint, enabled, for the right arm: the thesis' ranges,
+    /// with the shoulder's twist and cone widened and its reference moved so that the
+    /// simulated pitch, swing and arm roll lie inside (module docs).
+    pub fn defaults(joint: JointKind) -> Self {
+        let thesis = Self::thesis(joint);
+        match joint {
+            JointKind::Shoulder => {
+                let widen = |r: Option<AngleRange>, deg: f64| {
+                    r.map(|r| {
+                        AngleRange::new(r.min_rad - deg.to_radians(), r.max_rad + deg.to_radians())
+                    })
+                };
+                let [x, y, z] = SHOULDER_REFERENCE_ROTVEC_RAD;
+                Self {
+                    reference: Orientation::from_scaled_axis(Vector3::new(x, y, z)),
+                    twist: widen(thesis.twist, 30.0),
+                    cone: widen(thesis.cone, 30.0),
+                    ..thesis
+                }
+            }
+            _ => thesis,
+        }
+    }
+
+    /// The same limits for the mirror-image (left) arm: the reference reflected across
+    /// the sagittal plane, and the twist and cone ranges negated (a reflection turns the
+    /// rotations about the long and antero-posterior axes the other way and keeps those
+    /// about the mediolateral axis).
+    pub fn mirrored(&self) -> Self {
+        let s = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 1.0));
+        let r = self.reference.to_rotation_matrix().into_inner();
+        let flip = |a: Option<AngleRange>| a.map(|a| AngleRange::new(-a.max_rad, -a.min_rad));
+        Self {
+            reference: Orientation::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                s * r * s,
+            )),
+            twist: flip(self.twist),
+            cone: flip(self.cone),
+            ..*self
         }
     }
 
@@ -150,6 +231,20 @@ mod tests {
         assert_eq!(s.plane.max_rad, 7.0 * PI / 8.0);
         assert!((s.cone.centre_rad() + 9.0 * PI / 32.0).abs() < 1e-15);
         assert!((s.cone.half_width_rad() - 7.0 * PI / 32.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn mirroring_twice_is_the_identity() {
+        let d = JointLimits::defaults(JointKind::Shoulder);
+        let back = d.mirrored().mirrored();
+        assert!(back.reference.angle_to(&d.reference) < 1e-12);
+        assert_eq!(back.cone, d.cone);
+        let m = d.mirrored().cone.unwrap();
+        assert_eq!(
+            (m.min_rad, m.max_rad),
+            (-d.cone.unwrap().max_rad, -d.cone.unwrap().min_rad)
+        );
+        assert_eq!(d.mirrored().plane, d.plane);
     }
 
     #[test]

@@ -9,6 +9,14 @@
 //! waist, the waist–ground pivot at the hip-joint midpoint), so its distal joint sits at
 //! `distal_joint_m` in its own frame and is the next segment's origin.
 //!
+//! The bat of a swing is not a segment of its own: it is rigidly held, so it rides on
+//! the hand as a [`HeldMass`] (its mass, centre and full inertia tensor in the hand's
+//! frame, never released), built by [`HeldMass::bat`] from a [`BatModel`]. The kinetics
+//! then carry it in every joint load distal to the grip exactly as a rigid segment
+//! welded to the hand would, without a sixth engine body, a sixth node or a grip joint
+//! for the solver. Its centre is the point whose speed the swing statistics report as
+//! the bat speed.
+//!
 //! The chain is stored proximal to distal and joint `i` connects segment `i − 1` (the
 //! ground for `i = 0`) to segment `i`, so the distal chain of joint `i` is the segments
 //! `i..`: the kinetics sum suffixes of the arrays.
@@ -165,6 +173,72 @@ pub struct HeldMass {
     pub position_m: Vector3<f64>,
     /// Inertia about its own centre, segment axes, kg·m² (a ball: 2/5·m·r²·1).
     pub inertia_kg_m2: Matrix3<f64>,
+}
+
+/// A bat's physical description (defaults: a 34-inch, 0.88 kg wood bat).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BatModel {
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Length, knob to end cap, m.
+    pub length_m: f64,
+    /// Centre of mass from the knob, m (the sweet spot whose speed is the bat speed).
+    pub com_from_knob_m: f64,
+    /// Moment of inertia about the centre of mass, across the bat, kg·m².
+    pub transverse_inertia_kg_m2: f64,
+    /// Moment of inertia about the bat's long axis, kg·m².
+    pub axial_inertia_kg_m2: f64,
+    /// Distance of the grip (where the hand holds it) from the knob, m.
+    pub grip_from_knob_m: f64,
+}
+
+impl Default for BatModel {
+    fn default() -> Self {
+        Self {
+            mass_kg: 0.88,
+            length_m: 0.86,
+            com_from_knob_m: 0.58,
+            transverse_inertia_kg_m2: 0.048,
+            axial_inertia_kg_m2: 0.0004,
+            grip_from_knob_m: 0.05,
+        }
+    }
+}
+
+impl HeldMass {
+    /// A bat in the hand (segment index `hand_segment`, of length `hand_length_m`):
+    /// gripped in the fist at 0.8 of the hand's length, 2 cm palmar, along
+    /// [`HeldMass::bat_axis_hand`] (the simulator's grip).
+    pub fn bat(
+        bat: &BatModel,
+        hand_segment: usize,
+        hand_length_m: f64,
+        handedness: Handedness,
+    ) -> Self {
+        let axis = Self::bat_axis_hand(handedness);
+        let grip = Vector3::new(0.0, -0.8 * hand_length_m, 0.02);
+        let com = grip + axis * (bat.com_from_knob_m - bat.grip_from_knob_m);
+        let it = bat.transverse_inertia_kg_m2;
+        let inertia =
+            Matrix3::identity() * it + axis * axis.transpose() * (bat.axial_inertia_kg_m2 - it);
+        Self {
+            segment: hand_segment,
+            mass_kg: bat.mass_kg,
+            position_m: com,
+            inertia_kg_m2: inertia,
+        }
+    }
+
+    /// The bat's long axis (knob to end) in hand-segment axes, unit: out of the thumb
+    /// side of the fist, mostly lateral (to the right, −x, for the right hand), a third
+    /// as much down the hand and 15 % anterior.
+    pub fn bat_axis_hand(handedness: Handedness) -> Vector3<f64> {
+        let side = match handedness {
+            Handedness::Right => -1.0,
+            Handedness::Left => 1.0,
+        };
+        Vector3::new(side, -0.35, 0.15).normalize()
+    }
 }
 
 /// How the chain's root (the waist) is held.

@@ -12,8 +12,9 @@
 //!   just before the drop); without one (a free
 //!   swing, a pitch) it is the peak itself;
 //! - *efficiency* is the hand speed at impact over the peak hand speed;
-//! - the *predicted bat speed* is the speed of a point `bat_length_m` out along the
-//!   hand's bat axis, from the hand's velocity and angular velocity.
+//! - the *predicted bat speed* is the speed of the bat's centre of mass (its sweet
+//!   spot, the point the simulator reports), the bat being the hand's held mass, from
+//!   the hand's velocity and angular velocity.
 
 mod summary;
 
@@ -129,16 +130,17 @@ pub fn segment_peaks(
         .collect()
 }
 
-/// SWING_METADATA of a fused gesture framed as `start..=end`; `bat_axis_hand` is the
-/// bat's direction in hand-segment axes (unit) and `bat_length_m` its length. `None`
-/// when the skeleton has no hand or the output is empty.
+/// SWING_METADATA of a fused gesture framed as `start..=end`. The bat is the
+/// skeleton's held mass on the hand ([`crate::skeleton::HeldMass::bat`]); its predicted
+/// speed is that of its centre (the sweet spot), v_hand + ω × (bat − hand CoM), from the
+/// hand's fused velocity and angular velocity. Without a held mass on the hand the
+/// "bat" is the hand's own centre of mass. `None` when the skeleton has no hand or the
+/// output is empty.
 pub fn swing_metadata(
     skeleton: &Skeleton,
     out: &FusionOutput,
     start_index: usize,
     end_index: usize,
-    bat_axis_hand: &Vector3<f64>,
-    bat_length_m: f64,
 ) -> Option<SwingMetadata> {
     let hand = skeleton.index_of(SegmentKind::Hand)?;
     let n = out.len();
@@ -149,16 +151,20 @@ pub fn swing_metadata(
         start_index.min(n - 1),
         end_index.min(n - 1).max(start_index.min(n - 1)),
     );
+    let hand_model = &skeleton.segments[hand];
+    let bat_from_com = skeleton
+        .held
+        .filter(|h| h.segment == hand)
+        .map_or(Vector3::zeros(), |h| h.position_m - hand_model.com_m);
     let hand_speed: Vec<f64> = (start..=end)
         .map(|k| speed(out, skeleton, hand, k))
         .collect();
     let seg = &out.segments[hand];
     let bat_speed: Vec<f64> = (start..=end)
         .map(|k| {
-            let v = seg.linear_momentum_world_n_s[k] / skeleton.segments[hand].mass_kg;
-            let tip = seg.orientation[k]
-                * (bat_axis_hand * bat_length_m + skeleton.segments[hand].com_m * 0.0);
-            (v + seg.omega_world_rad_s[k].cross(&tip)).norm()
+            let v = seg.linear_momentum_world_n_s[k] / hand_model.mass_kg;
+            let r = seg.orientation[k] * bat_from_com;
+            (v + seg.omega_world_rad_s[k].cross(&r)).norm()
         })
         .collect();
     let (peak_speed, peak) = argmax(hand_speed.iter().copied());
@@ -455,9 +461,17 @@ mod tests {
 
     #[test]
     fn swing_metadata_finds_peak_and_impact() {
-        let (skeleton, out) = swing();
-        // Bat along the hand's −y (down the fingers), 0.8 m: ω × r adds 8 m/s along −z.
-        let s = swing_metadata(&skeleton, &out, 0, 99, &-Vector3::y(), 0.8).unwrap();
+        let (mut skeleton, out) = swing();
+        // A bat centre 0.8 m from the hand's CoM down the fingers (−y): ω × r adds 8 m/s
+        // along −z.
+        let com = skeleton.segments[4].com_m;
+        skeleton.held = Some(crate::skeleton::HeldMass {
+            segment: 4,
+            mass_kg: 0.88,
+            position_m: com - Vector3::y() * 0.8,
+            inertia_kg_m2: nalgebra::Matrix3::identity() * 0.048,
+        });
+        let s = swing_metadata(&skeleton, &out, 0, 99).unwrap();
         assert_eq!(s.peak_index, 50);
         assert_eq!(s.impact_index, 60);
         // Impact is the last sample before the drop: 19 m/s.
