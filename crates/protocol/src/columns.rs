@@ -356,6 +356,7 @@ pub struct BlockColumns {
     /// Meta records.
     pub meta: MetaColumns,
     lost_on_node: u64,
+    first_time_ms: u64,
     last_time_ms: u64,
 }
 
@@ -409,17 +410,7 @@ impl BlockColumns {
 
     /// Time of the first and the last record in log order.
     pub fn time_span_ms(&self) -> Option<(u64, u64)> {
-        // slots ascend within a column: the first record heads one of them
-        let heads = [
-            (self.high.slot(), self.high.time_ms()),
-            (self.low.slot(), self.low.time_ms()),
-            (self.compass.slot(), self.compass.time_ms()),
-            (self.meta.slot(), self.meta.time_ms()),
-        ];
-        let (_, first) = heads
-            .into_iter()
-            .find(|(slot, _)| slot.first() == Some(&0))?;
-        Some((*first.first()?, self.last_time_ms))
+        (!self.is_empty()).then_some((self.first_time_ms, self.last_time_ms))
     }
 
     /// The records in log order, with their unwrapped node time.
@@ -503,22 +494,20 @@ impl BlockColumns {
         Ok(COMPASS_RECORD_BITS)
     }
 
-    /// Time of the record in the last of `count` slots (0 if none): the
-    /// last entry of one of the columns.
-    fn last_time(&self, count: usize) -> u64 {
-        let last_slot = count.wrapping_sub(1);
-        [
-            (self.high.slot(), self.high.time_ms()),
-            (self.low.slot(), self.low.time_ms()),
-            (self.compass.slot(), self.compass.time_ms()),
-            (self.meta.slot(), self.meta.time_ms()),
-        ]
-        .into_iter()
-        .find_map(|(slot, time)| {
-            (slot.last().map(|&s| usize::from(s)) == Some(last_slot)).then(|| time.last().copied())
-        })
-        .flatten()
-        .unwrap_or(0)
+    /// Time of the record in `slot`, if it is the first or the last entry
+    /// of a column (the first and the last record of a block always are:
+    /// slots ascend within a column).
+    fn time_at_column_end(&self, slot: usize) -> u64 {
+        let ends = |len: usize, slots: &[u8; COLUMN_CAP], times: &[u64; COLUMN_CAP]| {
+            let first = (len > 0 && usize::from(slots[0]) == slot).then_some(times[0]);
+            let last = len.checked_sub(1).map(|i| i & (COLUMN_CAP - 1));
+            first.or(last.and_then(|i| (usize::from(slots[i]) == slot).then_some(times[i])))
+        };
+        ends(self.high.len, &self.high.slot, &self.high.time_ms)
+            .or_else(|| ends(self.low.len, &self.low.slot, &self.low.time_ms))
+            .or_else(|| ends(self.compass.len, &self.compass.slot, &self.compass.time_ms))
+            .or_else(|| ends(self.meta.len, &self.meta.slot, &self.meta.time_ms))
+            .unwrap_or(0)
     }
 
     /// The record walk. Counts live in locals until the end: stores into
@@ -540,20 +529,23 @@ impl BlockColumns {
         let mut bit = HEADER_LEN * 8;
         let mut slot = 0;
         while slot < count {
-            // the hot loop: inertial records while every kind still fits
-            while slot < count && bit <= LAST_IMU_START_BIT {
+            // the hot loop: inertial records while every kind still fits and
+            // records are left. In a run of inertial records both limits are
+            // bit positions, so one comparison ends the loop.
+            let bit_limit = (LAST_IMU_START_BIT + 1).min(bit + IMU_RECORD_BITS * (count - slot));
+            while bit < bit_limit {
                 let byte = bit / 8;
                 let shift = (bit % 8) as u32;
                 // 57 bits or more of the record, left-aligned
                 let head = be_u64_at(sector, byte) << shift;
-                let code = head >> 62;
-                if code >= 2 {
+                if head >> 63 != 0 {
+                    // a compass or meta record
                     break;
                 }
                 // record bits 32..89
                 let tail = be_u64_at(sector, byte + 4) << shift;
                 let time_ms = clock.time_ms((tail >> (64 - 46)) as u16);
-                if code == 0 {
+                if head & (1 << 62) == 0 {
                     self.high.put(n_high, head, tail, slot, time_ms);
                     n_high += 1;
                 } else {
@@ -580,7 +572,10 @@ impl BlockColumns {
         }
         self.high.len = n_high;
         self.low.len = n_low;
-        self.last_time_ms = self.last_time(usize::from(record_count));
+        if count > 0 {
+            self.first_time_ms = self.time_at_column_end(0);
+            self.last_time_ms = self.time_at_column_end(count - 1);
+        }
         Ok(())
     }
 }

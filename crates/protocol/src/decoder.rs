@@ -242,7 +242,9 @@ pub struct LogDecoder<R> {
     end: usize,
     eof: bool,
     offset: u64,
-    nodes: BTreeMap<u8, NodeState>,
+    /// Per node id, indexed by it: one array index per block instead of a
+    /// map search.
+    nodes: Box<[NodeState; 256]>,
     account: LogAccount,
     pending_blank: Vec<u64>,
     current: Option<CurrentBlock>,
@@ -402,7 +404,7 @@ impl<R: Read> LogDecoder<R> {
             end: 0,
             eof: false,
             offset: 0,
-            nodes: BTreeMap::new(),
+            nodes: Box::new(std::array::from_fn(|_| NodeState::default())),
             account: LogAccount::default(),
             pending_blank: Vec::new(),
             current: None,
@@ -512,6 +514,9 @@ impl<R: Read> LogDecoder<R> {
 
     /// Blank sectors followed by a valid block were inside the log: lost.
     fn flush_blanks(&mut self) {
+        if self.pending_blank.is_empty() {
+            return;
+        }
         for off in std::mem::take(&mut self.pending_blank) {
             self.add_issue(BlockIssue {
                 offset: off,
@@ -553,10 +558,9 @@ impl<R: Read> LogDecoder<R> {
         self.finished = true;
         self.account.trailing_blank_bytes += self.pending_blank.len() as u64 * BLOCK_LEN as u64;
         self.pending_blank.clear();
-        for (node, state) in &self.nodes {
-            if let Some(acc) = self.account.nodes.get_mut(node)
-                && let (Some(first), Some(last)) = (acc.first_sequence, acc.last_sequence)
-            {
+        for (node, acc) in &mut self.account.nodes {
+            let state = &self.nodes[usize::from(*node)];
+            if let (Some(first), Some(last)) = (acc.first_sequence, acc.last_sequence) {
                 acc.missing_sequences = u64::from(last - first) + 1 - state.seen.count();
             }
         }
@@ -596,8 +600,8 @@ impl<R: Read> LogDecoder<R> {
             // a block's anchor unwraps near the last one its node delivered
             let anchor_of = |header: &BlockHeader| {
                 let anchor = u64::from(header.anchor_time_ms);
-                let state = nodes.get(&header.node_id);
-                let reference = state.and_then(|s| s.last_anchor_ms).unwrap_or(anchor);
+                let state = &nodes[usize::from(header.node_id)];
+                let reference = state.last_anchor_ms.unwrap_or(anchor);
                 unwrap_near(reference, anchor, 32)
             };
             let checked = match output {
@@ -633,7 +637,7 @@ impl<R: Read> LogDecoder<R> {
             match checked {
                 Ok(checked) => {
                     let header = checked.header;
-                    let state = self.nodes.entry(header.node_id).or_default();
+                    let state = &mut self.nodes[usize::from(header.node_id)];
                     if !state.seen.insert(header.sequence) {
                         let issue = BlockIssue {
                             offset: self.offset,
