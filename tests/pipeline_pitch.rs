@@ -1,0 +1,235 @@
+//! The whole library pipeline on the simulator's pitch, as a user of the facade
+//! runs it: five SD images with every sensor error on → decoder → beacon clock
+//! alignment → calibration → framing on the base station's grid → orientation
+//! smoother → the direct Newton–Euler path, with the skeleton built from the
+//! athlete's anthropometrics (not from the simulator's body) and the nodes where
+//! they were measured on their segments. Judged against the
+//! simulator's exact joint loads at the same base-station instants, with the
+//! issue's end-to-end thresholds on the arm chain: angles within 3° RMS, force
+//! and moment within 10 % of the true peak (RMS) and at the peak, peak times
+//! within 3 ms.
+
+use inkine::calib::{CalibrationSet, ChannelCal, NodeCalibration, Sensor, SensorCal};
+use inkine::fusion::angles::{angle_series, wrap_pi};
+use inkine::fusion::frames::world::isb_from_segment;
+use inkine::fusion::skeleton::{
+    Anthropometrics, BodyTable, Handedness, HeldMass, SessionPlacement, Skeleton,
+};
+use inkine::{Athlete, PipelineSettings, decode_cards, fuse_session};
+use inkine_sim::gesture::GestureKind;
+use inkine_sim::scenario::Scenario;
+use inkine_sim::sensor::{self as sim_sensor, NodeId, NodeSensor, SensorErrors};
+use inkine_sim::skeleton::{BALL_MASS_KG, BALL_RADIUS_M};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
+/// Chain order of the fusion skeleton (waist, chest, upper arm, forearm, hand).
+const CHAIN: [NodeId; 5] = [
+    NodeId::Waist,
+    NodeId::Sternum,
+    NodeId::UpperArm,
+    NodeId::Forearm,
+    NodeId::Hand,
+];
+/// The evaluated window around release, ms: the arm's acceleration and the
+/// start of its deceleration, where the loads peak.
+const BEFORE_MS: usize = 250;
+const AFTER_MS: usize = 50;
+
+/// What a bench calibration at power-on and the alignment pose measure of a
+/// simulated node: its slopes, its offsets moved by the turn-on bias, and its
+/// true mounting on the segment.
+fn measured_calibration(node: &NodeSensor) -> NodeCalibration {
+    let mut cal = NodeCalibration::nominal(node.node.id(), 1);
+    for (sensor, sim) in [
+        (Sensor::HighAcc, sim_sensor::Sensor::HighAcc),
+        (Sensor::LowAcc, sim_sensor::Sensor::LowAcc),
+        (Sensor::HighGyro, sim_sensor::Sensor::HighGyro),
+        (Sensor::LowGyro, sim_sensor::Sensor::LowGyro),
+    ] {
+        *cal.sensor_mut(sensor) = SensorCal {
+            axes: [0, 1, 2].map(|a| {
+                let c = node.calibration.channel(sim, a);
+                let bias = if node.errors.bias {
+                    node.bias_si[sim as usize][a]
+                } else {
+                    0.0
+                };
+                ChannelCal {
+                    slope_counts_per_si: c.slope_counts_per_si,
+                    offset_counts: c.offset_counts + c.slope_counts_per_si * bias,
+                    offset_sigma_counts: None,
+                }
+            }),
+            full: None,
+        };
+    }
+    cal.mounting.measured_segment_from_node = Some(UnitQuaternion::from_rotation_matrix(
+        &Rotation3::from_matrix_unchecked(*node.placement.node_to_segment.matrix()),
+    ));
+    cal
+}
+
+fn v3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+/// The peak magnitude and its index.
+fn peak(v: impl Iterator<Item = f64>) -> (f64, usize) {
+    v.enumerate().fold(
+        (0.0, 0),
+        |(b, bi), (i, x)| if x > b { (x, i) } else { (b, bi) },
+    )
+}
+
+#[test]
+fn cards_to_joint_loads_through_beacon_alignment() {
+    let session = Scenario {
+        gestures: vec![GestureKind::Pitch],
+        errors: SensorErrors::all(),
+        seed: 5,
+        lead_in_s: 2.0,
+        rest_s: 2.0,
+        ..Scenario::default()
+    }
+    .build();
+    let logs = session.logs();
+    let decoded = decode_cards(logs.iter().map(|l| &l.image[..])).expect("in-memory cards");
+
+    let mut calibrations = CalibrationSet::default();
+    let nodes: Vec<&NodeSensor> = CHAIN
+        .iter()
+        .map(|&id| session.node(id).expect("five nodes"))
+        .collect();
+    for n in &nodes {
+        calibrations.insert(measured_calibration(n));
+    }
+    let mut skeleton = Skeleton::pitcher(
+        &Anthropometrics::default(),
+        BodyTable::DeLeva,
+        &SessionPlacement::default(),
+    )
+    .expect("default pitcher");
+    // the ball, in the hand as the simulator holds it (its ISB hand axes carried
+    // into the fusion's segment axes)
+    let hand_length_m = skeleton.segments[4].length_m;
+    let isb = isb_from_segment().to_rotation_matrix().into_inner();
+    skeleton.held = Some(HeldMass {
+        segment: 4,
+        mass_kg: BALL_MASS_KG,
+        position_m: isb.transpose() * Vector3::new(BALL_RADIUS_M, -1.3 * hand_length_m, 0.0),
+        inertia_kg_m2: Matrix3::identity() * (0.4 * BALL_MASS_KG * BALL_RADIUS_M * BALL_RADIUS_M),
+    });
+    for (seg, n) in skeleton.segments.iter_mut().zip(&nodes) {
+        let segment_from_node = UnitQuaternion::from_rotation_matrix(
+            &Rotation3::from_matrix_unchecked(*n.placement.node_to_segment.matrix()),
+        );
+        seg.node.segment_to_node = segment_from_node.inverse() * isb_from_segment();
+        // where the operator measured the node on its segment (the thesis'
+        // SESSION_DATA distances hold only the distance along the bone)
+        seg.node.position_m = isb.transpose() * n.placement.position_m;
+    }
+    let ids: Vec<u8> = nodes.iter().map(|n| n.node.id()).collect();
+    let athlete = Athlete {
+        skeleton: &skeleton,
+        handedness: Handedness::Right,
+        node_of_segment: &ids,
+    };
+    let fused = fuse_session(
+        &decoded,
+        &calibrations,
+        &athlete,
+        &PipelineSettings::default(),
+    )
+    .expect("fuses");
+    assert_eq!(fused.gestures.len(), 1, "one pitch, nothing framed at rest");
+    let g = &fused.gestures[0];
+    let truth = &session.truth[0];
+    let release_s = truth
+        .instants()
+        .release_s
+        .expect("a pitch releases the ball");
+
+    // the fusion's release (peak hand speed) against the simulator's
+    let release = g.release_sample.expect("the pitcher holds a ball");
+    let release_err_ms = (g.base_ms[release] - release_s * 1000.0).abs();
+    assert!(release_err_ms <= 5.0, "release off by {release_err_ms} ms");
+
+    let k_release = g.base_ms.partition_point(|&t| t < release_s * 1000.0);
+    assert!(
+        k_release >= BEFORE_MS && k_release + AFTER_MS <= g.base_ms.len(),
+        "the framed gesture {:?} must hold the evaluated window",
+        g.framing
+    );
+    let window = k_release - BEFORE_MS..k_release + AFTER_MS;
+    let truths: Vec<_> = window
+        .clone()
+        .map(|k| truth.at(g.base_ms[k] * 1e-3))
+        .collect();
+    let out = &g.output;
+
+    let mut failures = Vec::new();
+    // shoulder, elbow, wrist: fusion joints 2..5, the simulator's 2..=0 (hand inward)
+    for (name, j, t) in [("shoulder", 2, 2), ("elbow", 3, 1), ("wrist", 4, 0)] {
+        for (what, ours, true_of) in [
+            (
+                "force",
+                &out.joints[j].force_world_n,
+                (|s: &inkine_sim::truth::TruthSample, t: usize| v3(s.joints[t].force_world_n))
+                    as fn(&_, usize) -> Vector3<f64>,
+            ),
+            ("moment", &out.joints[j].moment_world_n_m, |s, t| {
+                v3(s.joints[t].moment_world_n_m)
+            }),
+        ] {
+            let ours = &ours[window.clone()];
+            let theirs: Vec<Vector3<f64>> = truths.iter().map(|s| true_of(s, t)).collect();
+            let (pt, it) = peak(theirs.iter().map(|v| v.norm()));
+            let (po, io) = peak(ours.iter().map(|v| v.norm()));
+            let rms = (ours
+                .iter()
+                .zip(&theirs)
+                .map(|(o, t)| (o - t).norm_squared())
+                .sum::<f64>()
+                / ours.len() as f64)
+                .sqrt();
+            let (rms_pct, peak_pct) = (100.0 * rms / pt, 100.0 * (po - pt).abs() / pt);
+            let peak_ms = io.abs_diff(it);
+            eprintln!(
+                "{name} {what}: RMS {rms_pct:.2} % of the {pt:.1} peak, peak {peak_pct:.2} %, {peak_ms} ms"
+            );
+            if rms_pct >= 10.0 || peak_pct >= 10.0 || peak_ms > 3 {
+                failures.push(format!(
+                    "{name} {what}: RMS {rms_pct:.2} %, peak {peak_pct:.2} %, {peak_ms} ms"
+                ));
+            }
+        }
+    }
+
+    let angles = angle_series(&skeleton, out, Handedness::Right);
+    for (i, name) in ["shoulder Y-X-Y", "elbow Z-X-Y", "wrist Z-X-Y"]
+        .iter()
+        .enumerate()
+    {
+        let sq: f64 = window
+            .clone()
+            .zip(&truths)
+            .map(|(k, s)| {
+                let (ours, theirs) = match i {
+                    0 => (angles[k].shoulder_yxy_rad, s.angles.shoulder_yxy_rad),
+                    1 => (angles[k].elbow_zxy_rad, s.angles.elbow_zxy_rad),
+                    _ => (angles[k].wrist_zxy_rad, s.angles.wrist_zxy_rad),
+                };
+                (0..3)
+                    .map(|c| wrap_pi(ours[c] - theirs[c]).powi(2))
+                    .sum::<f64>()
+                    / 3.0
+            })
+            .sum();
+        let rms_deg = (sq / truths.len() as f64).sqrt().to_degrees();
+        eprintln!("{name}: {rms_deg:.2}° RMS");
+        if rms_deg >= 3.0 {
+            failures.push(format!("{name}: {rms_deg:.2}° RMS"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
