@@ -99,10 +99,11 @@ fn skeleton_of(session: &Session, aligned: bool) -> Skeleton {
             }
         })
         .collect();
+    // The default joint limits, on (the free ragdoll enforces them).
     let joint = |kind, dofs| JointModel {
         kind,
         dofs,
-        limits: JointLimits::none(),
+        limits: JointLimits::defaults(kind),
     };
     let hand = body.segment(Segment::Hand);
     Skeleton {
