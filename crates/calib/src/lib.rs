@@ -13,6 +13,7 @@
 //! | [`stream`] | the output: [`NodeStream`], what fusion consumes |
 //! | [`assemble`] | records + calibration → [`NodeStream`] |
 //! | [`recording`] | one sensor channel's counts out of decoded records, for the procedures |
+//! | [`rig`] | a calibration session's SD image + the operator's step sheet (JSON) → a fitted [`NodeCalibration`] |
 //!
 //! # Using it
 //!
@@ -47,6 +48,11 @@
 //! its runs ([`recording::channel_counts`] picks them out of decoded
 //! records), each returning a fit whose channel goes into the model:
 //! `cal.low_gyro.axes[0] = fit_gyro_rate(..)?.channel`.
+//! A whole bench session as an operator brings it back (the node's SD
+//! images with a step sheet each, JSON, documented in [`rig`]) goes
+//! through [`fit_rig`], which runs every procedure and returns the complete
+//! [`NodeCalibration`] or a [`RigError`] naming the sheet, step, sensor or
+//! axis at fault.
 //!
 //! The count convention, shared with the simulator:
 //! `counts = offset_counts + slope_counts_per_si × value_si`, rounded and
@@ -63,6 +69,7 @@ pub mod model;
 pub mod mounting;
 pub mod procedure;
 pub mod recording;
+pub mod rig;
 pub mod stream;
 pub mod upsample;
 
@@ -79,5 +86,6 @@ pub use model::{
     SensorCal,
 };
 pub use mounting::{AxisMap, Mounting, SignedAxis};
+pub use rig::{RigError, RigFit, RigRecording, RigSettings, RigSheet, fit_rig};
 pub use stream::{AxisFlags, Gap, NodeStream, SampleFlags, StreamAccount, StreamSample};
 pub use upsample::{Interpolation, UpsampleSettings};
