@@ -625,6 +625,47 @@ mod tests {
     }
 
     #[test]
+    fn refinement_finds_a_sideways_push_the_magnitude_test_misses() {
+        // A push across gravity growing like t² for 80 ms before the rotation starts
+        // (2 m/s² sideways when it does: |f| only 2 % above g), held through it and
+        // decaying like it over 80 ms after the rotation stops, plus quantisation-sized noise and an LED-like
+        // spike in the rest before.
+        let (mut g, mut a) = session(3000, &[(1200, 400, 30.0)]);
+        let ramp = 80usize;
+        for i in 0..ramp {
+            let u = (i + 1) as f64 / ramp as f64;
+            a[1200 - ramp + i].x += 2.0 * u * u;
+            a[1600 + ramp - 1 - i].x += 2.0 * u * u;
+        }
+        for v in &mut a[1200..1600] {
+            v.x += 2.0;
+        }
+        for (k, v) in a.iter_mut().enumerate() {
+            v.z += 0.03 * ((k * 7919 % 13) as f64 - 6.0) / 6.0;
+        }
+        a[1050].y += 3.0;
+        g[1050].x += 0.05;
+        let n = [NodeSignals {
+            gyro_rad_s: &g,
+            acc_m_s2: &a,
+        }];
+        let refined = frame_gesture(&n, &FramingSettings::default()).unwrap();
+        let plain = frame_gesture(
+            &n,
+            &FramingSettings {
+                refine_boundaries: false,
+                ..FramingSettings::default()
+            },
+        )
+        .unwrap();
+        // The push leaves 1 % of g (0.098 m/s²) at u² = 0.049, sample 1138; it is back
+        // within it at 1661.
+        assert!(refined.start.abs_diff(1137) <= 5, "{refined:?}");
+        assert!(refined.end.abs_diff(1662) <= 5, "{refined:?}");
+        assert!(plain.start > 1150 && plain.end < 1650, "{plain:?}");
+    }
+
+    #[test]
     fn widens_the_tolerance_and_then_fails() {
         let (g, mut a) = session(2000, &[(800, 400, 30.0)]);
         // Before the gesture the node sits at 1.05 g (a 5 % miscalibration).

@@ -106,7 +106,7 @@ fn noise_free_pitch_every_node_accuracy() {
         let q = smooth(&Settings::default(), &samples);
         let framed = (g.start - lo)..(g.end - lo);
         let err = rms_deg(&q[framed.clone()], &e.truth[g.start..g.end]);
-        // Gyro alone from the true start orientation.
+        // Gyro alone from the true start orientation (the rectangle rule, the thesis').
         let mut gi = GyroIntegrator::new(e.truth[g.start]);
         let gyro_only: Vec<Orientation> = (g.start..g.end)
             .map(|k| {
@@ -114,10 +114,19 @@ fn noise_free_pitch_every_node_accuracy() {
                 gi.orientation()
             })
             .collect();
+        // And as the filter integrates instantaneous samples.
+        let mut gi = GyroIntegrator::instantaneous(e.truth[g.start], &e.gyro[g.start]);
+        let gyro_inst: Vec<Orientation> = (g.start + 1..=g.end)
+            .map(|k| {
+                gi.update(&e.gyro[k], DT);
+                gi.orientation()
+            })
+            .collect();
         eprintln!(
-            "noise-free {:?}: smoothed {err:.4}° RMS, gyro-only {:.4}°",
+            "noise-free {:?}: smoothed {err:.4}° RMS, gyro-only {:.4}° (rectangle), {:.4}° (instantaneous)",
             node.node,
-            rms_deg(&gyro_only, &e.truth[g.start..g.end])
+            rms_deg(&gyro_only, &e.truth[g.start..g.end]),
+            rms_deg(&gyro_inst, &e.truth[g.start + 1..=g.end])
         );
         // The sim's gyro samples are instantaneous rates: the rectangle rule above
         // reaches 0.42° from the true start; the trapezoid with its coning term
@@ -271,15 +280,15 @@ fn full_sensor_model(kind: GestureKind, seed: u64) {
         )
         .expect("initial orientation");
         let e0 = angle_between(&q0, &truth[g.start]).to_degrees();
-        let mut gi = GyroIntegrator::new(q0);
-        let gyro_only: Vec<Orientation> = gyro[g.start..g.end]
+        let mut gi = GyroIntegrator::instantaneous(q0, &gyro[g.start]);
+        let gyro_only: Vec<Orientation> = gyro[g.start + 1..=g.end]
             .iter()
             .map(|w| {
                 gi.update(w, DT);
                 gi.orientation()
             })
             .collect();
-        let eg = rms_deg(&gyro_only, t);
+        let eg = rms_deg(&gyro_only, &truth[g.start + 1..=g.end]);
         eprintln!(
             "{kind:?} full model {:?}: from the recording's start, forward 9-axis {:.3}° (start-aligned {ef_aligned:.3}°) vs VQF 9D start-aligned {ev_aligned:.3}°",
             node.node,

@@ -64,12 +64,42 @@ pub fn interval_increment(
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GyroIntegrator {
     q: Orientation,
+    /// `Some` when the samples are instantaneous rates: the last two samples and the
+    /// step between them, for [`interval_increment`].
+    instantaneous: Option<History>,
+}
+
+/// The samples an instantaneous-rate step needs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct History {
+    prev: Option<Vector3<f64>>,
+    before: Option<(Vector3<f64>, f64)>,
 }
 
 impl GyroIntegrator {
-    /// Starts at `initial` (node-to-world).
+    /// Starts at `initial` (node-to-world), for samples that are the mean rate over
+    /// the interval ending at them: the rectangle rule, exact for them.
     pub fn new(initial: Orientation) -> Self {
-        Self { q: initial }
+        Self {
+            q: initial,
+            instantaneous: None,
+        }
+    }
+
+    /// Starts at `initial` (node-to-world), for samples that are the rate at their
+    /// instant (what calibration delivers), the first being the rate at `initial`:
+    /// [`interval_increment`], as the filter integrates.
+    pub fn instantaneous(initial: Orientation, first_gyro_body_rad_s: &Vector3<f64>) -> Self {
+        Self {
+            q: initial,
+            instantaneous: Some(History {
+                prev: first_gyro_body_rad_s
+                    .iter()
+                    .all(|v| v.is_finite())
+                    .then_some(*first_gyro_body_rad_s),
+                before: None,
+            }),
+        }
     }
 
     /// Advances by one gyro sample; non-finite input or a non-positive step is ignored.
@@ -77,7 +107,23 @@ impl GyroIntegrator {
         if !(dt_s > 0.0 && dt_s.is_finite() && gyro_body_rad_s.iter().all(|v| v.is_finite())) {
             return;
         }
-        self.q *= rotation_increment(gyro_body_rad_s, dt_s);
+        let increment = match &mut self.instantaneous {
+            None => rotation_increment(gyro_body_rad_s, dt_s),
+            Some(h) => {
+                let prev = h.prev.replace(*gyro_body_rad_s);
+                let before = core::mem::replace(&mut h.before, prev.map(|p| (p, dt_s)));
+                match prev {
+                    Some(w0) => {
+                        let before = before
+                            .filter(|(_, step)| (step - dt_s).abs() <= 1e-9 * dt_s)
+                            .map(|(w, _)| w);
+                        interval_increment(before.as_ref(), &w0, gyro_body_rad_s, dt_s)
+                    }
+                    None => rotation_increment(gyro_body_rad_s, dt_s),
+                }
+            }
+        };
+        self.q *= increment;
         // Renormalise: the increment is unit to rounding, the product drifts slowly.
         self.q.renormalize_fast();
     }
@@ -142,6 +188,23 @@ mod tests {
         }
         let truth = UnitQuaternion::from_scaled_axis(axis * 6.0);
         assert!(angle_between(&g.orientation(), &truth) < 1e-10);
+    }
+
+    #[test]
+    fn instantaneous_integrator_matches_the_filter_step() {
+        // Rate growing and turning: every step after the second uses the parabola.
+        let w = |k: usize| {
+            let t = k as f64 * 0.001;
+            Vector3::new(30.0 * t, 5.0 - 20.0 * t * t, 3.0 * (10.0 * t).sin())
+        };
+        let mut g = GyroIntegrator::instantaneous(UnitQuaternion::identity(), &w(0));
+        let mut q = UnitQuaternion::identity();
+        for k in 1..200 {
+            g.update(&w(k), 0.001);
+            let before = (k >= 2).then(|| w(k - 2));
+            q *= interval_increment(before.as_ref(), &w(k - 1), &w(k), 0.001);
+        }
+        assert!(angle_between(&g.orientation(), &q) < 1e-12);
     }
 
     #[test]
