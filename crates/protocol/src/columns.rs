@@ -62,6 +62,12 @@ pub struct ImuColumns {
     gyro: [[u16; COLUMN_CAP]; 3],
     acc: [[u16; COLUMN_CAP]; 3],
     slot: [u8; COLUMN_CAP],
+    // The walk only stages each record's bits here (record bits 0..32 and
+    // 32..64, and its timestamp); `unpack` then extracts the fields of all
+    // rows in one branch-free pass that the compiler vectorises.
+    staged_hi: [u32; COLUMN_CAP],
+    staged_lo: [u32; COLUMN_CAP],
+    staged_timestamp: [u16; COLUMN_CAP],
 }
 
 impl Default for ImuColumns {
@@ -72,6 +78,9 @@ impl Default for ImuColumns {
             gyro: [[0; COLUMN_CAP]; 3],
             acc: [[0; COLUMN_CAP]; 3],
             slot: [0; COLUMN_CAP],
+            staged_hi: [0; COLUMN_CAP],
+            staged_lo: [0; COLUMN_CAP],
+            staged_timestamp: [0; COLUMN_CAP],
         }
     }
 }
@@ -117,22 +126,59 @@ impl ImuColumns {
         })
     }
 
-    /// Unpacks one record into row `i` from `head` (its first 57+ bits,
-    /// left-aligned) and `tail` (its bits from 32 on, left-aligned).
+    /// Stages one record in row `i` from `head` (its first 57+ bits,
+    /// left-aligned) and `tail` (its bits from 32 on, 57+ of them).
     #[inline(always)]
-    fn put(&mut self, i: usize, head: u64, tail: u64, slot: usize, time_ms: u64) {
+    fn stage(&mut self, i: usize, head: u64, tail: u64, slot: usize) {
         let i = i & (COLUMN_CAP - 1);
-        let ch = |at: u32| (head >> (64 - at - ADC_BITS)) as u16 & ADC_MASK as u16;
-        self.gyro[0][i] = ch(2);
-        self.gyro[1][i] = ch(12);
-        self.gyro[2][i] = ch(22);
-        self.acc[0][i] = ch(32);
-        self.acc[1][i] = ch(42);
-        // bits 52..62 of the record are bits 20..30 of the tail
-        self.acc[2][i] = (tail >> (64 - 30)) as u16 & ADC_MASK as u16;
-        self.time_ms[i] = time_ms;
+        self.staged_hi[i] = (head >> 32) as u32;
+        // not from `head`: its last bits are zeros when the record starts
+        // late in a byte
+        self.staged_lo[i] = (tail >> 32) as u32;
+        // record bits 62..78 are bits 30..46 of the tail
+        self.staged_timestamp[i] = (tail >> (64 - 46)) as u16;
         self.slot[i] = slot as u8;
     }
+
+    /// Extracts the channels and times of the first `len` staged rows. The
+    /// pass runs over whole groups of [`UNPACK_GROUP`] rows (rows past `len`
+    /// are scratch) without a branch: each group is a few SIMD shifts, masks
+    /// and packs per channel.
+    #[inline(always)]
+    fn unpack<C: Clock>(&mut self, len: usize, clock: C) {
+        self.len = len;
+        let groups = len.div_ceil(UNPACK_GROUP).min(COLUMN_CAP / UNPACK_GROUP);
+        for g in 0..groups {
+            let rows = g * UNPACK_GROUP..(g + 1) * UNPACK_GROUP;
+            // record bits 0..32: type (2), gyro pitch, roll, yaw (10 each);
+            // bits 32..64: acc x, y, z (10 each), timestamp (2 of 16)
+            let hi = group(&self.staged_hi[rows.clone()]);
+            let lo = group(&self.staged_lo[rows.clone()]);
+            let at = |words: &[u32; UNPACK_GROUP], shift: u32| -> [u16; UNPACK_GROUP] {
+                core::array::from_fn(|j| ((words[j] >> shift) & ADC_MASK as u32) as u16)
+            };
+            self.gyro[0][rows.clone()].copy_from_slice(&at(&hi, 20));
+            self.gyro[1][rows.clone()].copy_from_slice(&at(&hi, 10));
+            self.gyro[2][rows.clone()].copy_from_slice(&at(&hi, 0));
+            self.acc[0][rows.clone()].copy_from_slice(&at(&lo, 22));
+            self.acc[1][rows.clone()].copy_from_slice(&at(&lo, 12));
+            self.acc[2][rows.clone()].copy_from_slice(&at(&lo, 2));
+            let stamps: [u16; UNPACK_GROUP] = group(&self.staged_timestamp[rows.clone()]);
+            let times: [u64; UNPACK_GROUP] = core::array::from_fn(|j| clock.time_ms(stamps[j]));
+            self.time_ms[rows].copy_from_slice(&times);
+        }
+    }
+}
+
+/// Rows unpacked together: eight 16-bit values fill one SSE register.
+const UNPACK_GROUP: usize = 8;
+
+/// A group of rows copied out of a column (always a full group).
+#[inline(always)]
+fn group<T: Copy + Default>(rows: &[T]) -> [T; UNPACK_GROUP] {
+    let mut out = [T::default(); UNPACK_GROUP];
+    out.copy_from_slice(rows);
+    out
 }
 
 /// One block's compass records, a column per field.
@@ -544,12 +590,11 @@ impl BlockColumns {
                 }
                 // record bits 32..89
                 let tail = be_u64_at(sector, byte + 4) << shift;
-                let time_ms = clock.time_ms((tail >> (64 - 46)) as u16);
                 if head & (1 << 62) == 0 {
-                    self.high.put(n_high, head, tail, slot, time_ms);
+                    self.high.stage(n_high, head, tail, slot);
                     n_high += 1;
                 } else {
-                    self.low.put(n_low, head, tail, slot, time_ms);
+                    self.low.stage(n_low, head, tail, slot);
                     n_low += 1;
                 }
                 bit += IMU_RECORD_BITS;
@@ -570,8 +615,8 @@ impl BlockColumns {
             bit += self.put_rare(sector, bit, head, slot, clock)?;
             slot += 1;
         }
-        self.high.len = n_high;
-        self.low.len = n_low;
+        self.high.unpack(n_high, clock);
+        self.low.unpack(n_low, clock);
         if count > 0 {
             self.first_time_ms = self.time_at_column_end(0);
             self.last_time_ms = self.time_at_column_end(count - 1);

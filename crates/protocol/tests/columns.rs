@@ -175,7 +175,7 @@ fn a_full_mixed_log_decodes_the_same_both_ways() {
                 let v = (t % 1024) as u16;
                 let imu = inkine_protocol::ImuRecord {
                     gyro: [v, 1023 - v, k],
-                    acc: [k * 3, v, 512],
+                    acc: [k * 3, v, 1023 - v],
                     timestamp_ms: t as u16,
                 };
                 match r {
