@@ -127,16 +127,17 @@ impl ImuColumns {
     }
 
     /// Stages one record in row `i` from `head` (its first 57+ bits,
-    /// left-aligned) and `tail` (its bits from 32 on, 57+ of them).
+    /// left-aligned) and `tail` (its bits from 24 on, 57+ of them).
     #[inline(always)]
     fn stage(&mut self, i: usize, head: u64, tail: u64, slot: usize) {
         let i = i & (COLUMN_CAP - 1);
+        // record bits 0..32
         self.staged_hi[i] = (head >> 32) as u32;
-        // not from `head`: its last bits are zeros when the record starts
-        // late in a byte
-        self.staged_lo[i] = (tail >> 32) as u32;
-        // record bits 62..78 are bits 30..46 of the tail
-        self.staged_timestamp[i] = (tail >> (64 - 46)) as u16;
+        // record bits 30..62 (from the tail: the head's last bits are zeros
+        // when the record starts late in a byte)
+        self.staged_lo[i] = (tail >> (64 - 38)) as u32;
+        // record bits 62..78
+        self.staged_timestamp[i] = (tail >> (64 - 54)) as u16;
         self.slot[i] = slot as u8;
     }
 
@@ -151,7 +152,9 @@ impl ImuColumns {
         for g in 0..groups {
             let rows = g * UNPACK_GROUP..(g + 1) * UNPACK_GROUP;
             // record bits 0..32: type (2), gyro pitch, roll, yaw (10 each);
-            // bits 32..64: acc x, y, z (10 each), timestamp (2 of 16)
+            // bits 30..62: gyro yaw (last 2 of 10), acc x, y, z (10 each).
+            // No channel is the top of its word, so each is a shift and a
+            // mask: one SIMD pattern for all six.
             let hi = group(&self.staged_hi[rows.clone()]);
             let lo = group(&self.staged_lo[rows.clone()]);
             let at = |words: &[u32; UNPACK_GROUP], shift: u32| -> [u16; UNPACK_GROUP] {
@@ -160,9 +163,9 @@ impl ImuColumns {
             self.gyro[0][rows.clone()].copy_from_slice(&at(&hi, 20));
             self.gyro[1][rows.clone()].copy_from_slice(&at(&hi, 10));
             self.gyro[2][rows.clone()].copy_from_slice(&at(&hi, 0));
-            self.acc[0][rows.clone()].copy_from_slice(&at(&lo, 22));
-            self.acc[1][rows.clone()].copy_from_slice(&at(&lo, 12));
-            self.acc[2][rows.clone()].copy_from_slice(&at(&lo, 2));
+            self.acc[0][rows.clone()].copy_from_slice(&at(&lo, 20));
+            self.acc[1][rows.clone()].copy_from_slice(&at(&lo, 10));
+            self.acc[2][rows.clone()].copy_from_slice(&at(&lo, 0));
             let stamps: [u16; UNPACK_GROUP] = group(&self.staged_timestamp[rows.clone()]);
             let times: [u64; UNPACK_GROUP] = core::array::from_fn(|j| clock.time_ms(stamps[j]));
             self.time_ms[rows].copy_from_slice(&times);
@@ -588,8 +591,8 @@ impl BlockColumns {
                     // a compass or meta record
                     break;
                 }
-                // record bits 32..89
-                let tail = be_u64_at(sector, byte + 4) << shift;
+                // record bits 24..81
+                let tail = be_u64_at(sector, byte + 3) << shift;
                 if head & (1 << 62) == 0 {
                     self.high.stage(n_high, head, tail, slot);
                     n_high += 1;
