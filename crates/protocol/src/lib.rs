@@ -5,6 +5,13 @@
 //! streaming host decoder ([`LogDecoder`]) and the clock aligner
 //! ([`Aligner`]).
 //!
+//! Two ways to read records: one [`Record`] value at a time
+//! ([`BlockView::records`], [`LogDecoder::records`]), or a whole block at a
+//! time into per-kind field columns with absolute node time
+//! ([`BlockColumns`], [`LogDecoder::next_columns`]), the fast path for bulk
+//! consumers (about twice the throughput; same blocks, records, times and
+//! account).
+//!
 //! # Every layout, bit by bit
 //!
 //! All multi-bit fields are **MSB first**; records are bit-packed back to
