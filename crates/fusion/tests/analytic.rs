@@ -470,3 +470,64 @@ fn smoother_ignores_gravity_under_horizontal_acceleration() {
         "without the two-sided test {one_sided}° vs {ours}°"
     );
 }
+
+#[test]
+fn gravity_gate_refuses_sideways_acceleration_but_not_its_own_error_at_rest() {
+    // A level node that believes, confidently, that it is tilted by 10°: at rest the
+    // innovation gate must not lock that error in.
+    let truth = UnitQuaternion::identity();
+    let wrong = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 10f64.to_radians());
+    let up = truth.inverse() * (world::up() * G);
+    let at_rest = |gate: f64| {
+        let settings = Settings {
+            gravity_innovation_gate: gate,
+            ..Settings::six_axis()
+        };
+        let mut f = OrientationFilter::with_orientation(settings, wrong, 1e-3);
+        for _ in 0..3000 {
+            f.update(&Vector3::zeros(), Some(&up), None, DT);
+        }
+        (f.orientation() * up).angle(&world::up()).to_degrees()
+    };
+    // How fast the error goes is the stated confidence's business (1 mrad here); the
+    // gate must not slow it once the rest detector has seen rest.
+    let (gated, ungated) = (at_rest(9.0), at_rest(0.0));
+    assert!(gated < 1.0, "tilt error after 3 s at rest {gated}°");
+    assert!(
+        gated < ungated + 0.05,
+        "gated {gated}° vs ungated {ungated}°"
+    );
+    // Turning slowly (0.5 rad/s about up, not rest) under a 1 m/s² sideways push that
+    // the |f| gate passes: the gate refuses it, the ungated filter tilts.
+    let run = |gate: f64| {
+        let mut f = OrientationFilter::with_orientation(
+            Settings {
+                gravity_innovation_gate: gate,
+                trapezoidal_gyro: false,
+                ..Settings::six_axis()
+            },
+            truth,
+            1e-3,
+        );
+        // The bias learnt at an earlier rest: otherwise its prior uncertainty opens
+        // the gate within a second and the push is taken for bias.
+        f.set_bias(Vector3::zeros(), 1e-4);
+        let mut q = truth;
+        let w = Vector3::y() * 0.5;
+        let mut worst = 0.0f64;
+        for _ in 0..2000 {
+            q *= UnitQuaternion::from_scaled_axis(w * DT);
+            let f_world = world::up() * G + world::left();
+            f.update(&w, Some(&(q.inverse() * f_world)), None, DT);
+            let up_node = q.inverse() * world::up();
+            worst = worst.max((f.orientation() * up_node).angle(&world::up()).to_degrees());
+        }
+        worst
+    };
+    let (gated, ungated) = (run(9.0), run(0.0));
+    eprintln!(
+        "slow turn under a sideways push: tilt error gated {gated:.3}°, ungated {ungated:.3}°"
+    );
+    assert!(gated < 0.2, "gated tilt error {gated}°");
+    assert!(ungated > 1.0, "ungated tilt error {ungated}°");
+}

@@ -279,6 +279,19 @@ impl OrientationFilter {
             + (s.gravity_dynamic_noise_rad * (norm - g).abs() / g).powi(2);
         let bias = s.motion_bias_estimation;
         // up_est ≈ ŷ + ŷ × δθ = (δθ_z, 0, −δθ_x).
+        // The gate is for motion: at rest (a steady gyro and accelerometer over the
+        // rest window) the specific force is gravity, and a large residual is the
+        // filter's own error, which the update must be free to correct.
+        if s.gravity_innovation_gate > 0.0 && !self.rest.at_rest() {
+            let p = &self.err.p;
+            let chi2 =
+                up_est.x * up_est.x / (p[(2, 2)] + r) + up_est.z * up_est.z / (p[(0, 0)] + r);
+            if chi2 > s.gravity_innovation_gate {
+                self.flags.gravity_rejected = true;
+                self.counters.gravity_rejections += 1;
+                return;
+            }
+        }
         self.err.update_scalar(&unit_row(2, 1.0), up_est.x, r, bias);
         self.err
             .update_scalar(&unit_row(0, -1.0), up_est.z, r, bias);

@@ -60,6 +60,13 @@ pub struct Settings {
     /// |f| − g deviation of the window mean, to discount slow dynamic acceleration.
     /// Default 2.0 rad (a 1 % deviation adds 0.02 rad ≈ 1.1°).
     pub gravity_dynamic_noise_rad: f64,
+    /// During motion, a gravity window whose tilt residual exceeds this χ² (2 degrees
+    /// of freedom, against the attitude covariance plus the window's noise) is
+    /// refused: slow horizontal acceleration, which the |f| gate cannot see, treated
+    /// as the outlier it is. At rest (the rest detector's last window) every window
+    /// passes, so the filter's own tilt error is always corrected there. Zero disables
+    /// the gate. Default 9 (p ≈ 1 %).
+    pub gravity_innovation_gate: f64,
     /// Floor of the gravity direction noise, rad: the slow sway and vibration no
     /// averaging removes. Default 0.01 rad (0.57°).
     pub gravity_noise_floor_rad: f64,
@@ -132,6 +139,7 @@ impl Default for Settings {
             gravity_gate: 0.05,
             gravity_max_rate_rad_s: 1.5,
             gravity_dynamic_noise_rad: 2.0,
+            gravity_innovation_gate: 9.0,
             gravity_noise_floor_rad: 0.01,
             heading_noise_rad: 0.02,
             heading_latency_s: 0.1,
