@@ -20,6 +20,7 @@ pub mod model;
 mod nodes;
 pub mod physics;
 mod players;
+pub mod poses;
 pub mod samples;
 pub mod schema;
 mod sessions;
@@ -35,6 +36,7 @@ pub use physics::{
     GestureStats, JointSample, JointSeries, Peak, PitchStats, SegmentPeakRow, SessionPitchSummary,
     Spread,
 };
+pub use poses::{SegmentPose, SegmentPoseSeries};
 pub use samples::ImuRange;
 
 use rusqlite::Connection;

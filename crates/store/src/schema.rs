@@ -336,8 +336,26 @@ ALTER TABLE SESSION_METADATA ADD COLUMN DISTRACTION_MAX_N REAL;
 CREATE INDEX GESTURE_PHYSICS_BY_GESTURE ON GESTURE_PHYSICS (PLAYER_GESTURES_SEQ_ID);
 "#;
 
+/// Migration 4: each fused segment's pose per sample (orientation, segment
+/// to world, w x y z; proximal and distal joint centres, world, m), the
+/// skeleton that the MCAP and OpenSim exports draw. `SEGMENT_INDEX` is the
+/// segment's place in the chain, proximal first.
+const V4: &str = r#"
+CREATE TABLE SEGMENT_POSE (
+    PLAYER_GESTURES_SEQ_ID INTEGER NOT NULL REFERENCES PLAYER_GESTURES ON DELETE CASCADE,
+    SEGMENT_INDEX          INTEGER NOT NULL,
+    SEGMENT                TEXT NOT NULL,
+    SAMPLE_INDEX           INTEGER NOT NULL,
+    BASE_TIME_S            REAL NOT NULL,
+    QUAT_W REAL NOT NULL, QUAT_X REAL NOT NULL, QUAT_Y REAL NOT NULL, QUAT_Z REAL NOT NULL,
+    PROXIMAL_X_M REAL NOT NULL, PROXIMAL_Y_M REAL NOT NULL, PROXIMAL_Z_M REAL NOT NULL,
+    DISTAL_X_M REAL NOT NULL, DISTAL_Y_M REAL NOT NULL, DISTAL_Z_M REAL NOT NULL,
+    PRIMARY KEY (PLAYER_GESTURES_SEQ_ID, SEGMENT_INDEX, SAMPLE_INDEX)
+) WITHOUT ROWID;
+"#;
+
 /// Every migration, in order; index *i* takes version *i* to *i + 1*.
-pub const MIGRATIONS: &[&str] = &[V1, V2, V3];
+pub const MIGRATIONS: &[&str] = &[V1, V2, V3, V4];
 
 /// The version a fully migrated database has.
 pub const SCHEMA_VERSION: u32 = MIGRATIONS.len() as u32;
