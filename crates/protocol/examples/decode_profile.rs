@@ -6,8 +6,8 @@
 //!     --toggle-collect='decode_profile::run' target/release/examples/decode_profile columns 16
 //! ```
 //!
-//! Arguments: `columns`, `summed` (columns, every field read back) or
-//! `records`, the image size in MiB (default 16) and
+//! Arguments: `columns`, `summed` (columns, every field read back),
+//! `records` or `read` (only the reads the decoder makes: its floor), the image size in MiB (default 16) and
 //! how many times to decode it (default 1). Prints the bytes decoded, so
 //! instructions per byte is a division; on a loaded machine, the process's
 //! CPU time (`perf stat`, `time`) with 0 and with N passes gives the
@@ -23,6 +23,7 @@ fn run(mode: &str, image: &[u8]) -> u64 {
     match mode {
         "records" => support::decode_records(image),
         "summed" => support::decode_columns_summed(image),
+        "read" => support::read_only(image),
         _ => support::decode_columns(image),
     }
 }

@@ -134,3 +134,18 @@ pub fn decode_records(image: &[u8]) -> u64 {
     }
     sum
 }
+
+/// Only what the streaming decoder's reads cost: the image through
+/// `std::io::Read` into a buffer of the decoder's chunk size.
+pub fn read_only(image: &[u8]) -> u64 {
+    use std::io::Read;
+    let mut reader = image;
+    let mut buf = vec![0u8; 64 * 1024];
+    let mut sum = 0u64;
+    loop {
+        match reader.read(&mut buf) {
+            Ok(0) | Err(_) => return sum,
+            Ok(n) => sum = sum.wrapping_add(u64::from(black_box(&buf[..n])[n - 1])),
+        }
+    }
+}
