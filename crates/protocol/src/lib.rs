@@ -114,6 +114,6 @@ pub use time::{ClockFit, ClockMap, Unwrapper16, unwrap_near};
 pub use align::{Aligner, Alignment, NodeClock};
 #[cfg(feature = "std")]
 pub use decoder::{
-    BlockIssue, BlockProblem, DecodedBlock, LogAccount, LogDecoder, NodeAccount, TimedRecord,
-    decode_all,
+    BlockIssue, BlockProblem, ColumnBlock, DecodedBlock, LogAccount, LogDecoder, NodeAccount,
+    TimedRecord, decode_all,
 };
