@@ -78,13 +78,20 @@ pub enum Command {
     /// sensor-to-earth orientation (Hamilton, unit) in --frame: y-up (the
     /// project's world: x west, y up, z north), enu or ned.
     Orient(OrientArgs),
-    /// Export as CSV: any table of the database, or one gesture's samples.
+    /// Export: CSV of any table or gesture; MCAP for Foxglove; OpenSim files.
     ///
-    /// `--table NAME` writes a whole table (the thesis' names, e.g.
+    /// `--table NAME` writes a whole table as CSV (the thesis' names, e.g.
     /// PLAYER_INFO, RAW_GESTURE_DATA, IMPORTED_FILE). `--gesture ID` writes
-    /// that gesture's samples of every node (or `--node N`): `--data raw`
-    /// (high range, counts), `low`, `compass`, `calib` (the calibrated
-    /// 1 kHz stream, SI) or `calib-low`.
+    /// that gesture's samples of every node (or `--node N`) as CSV: `--data
+    /// raw` (high range, counts), `low`, `compass`, `calib` (the calibrated
+    /// 1 kHz stream, SI) or `calib-low`. `--gesture ID --format mcap -o
+    /// FILE.mcap` writes everything of a gesture for Foxglove: each node's
+    /// raw and calibrated IMU, the fused orientations, joint angles, forces
+    /// and torques, and the skeleton in 3D (`/tf`, `/skeleton`). `--format
+    /// sto` writes the fused segment orientations as OpenSense reads IMU
+    /// quaternions, `--format mot` the joint angles in degrees under
+    /// OpenSim's coordinate names. Without `--format`, the extension of
+    /// `--out` (.mcap, .sto, .mot) chooses, else CSV.
     Export(ExportArgs),
     /// Fuse calibrated gestures into joint loads (GESTURE_PHYSICS, SWING_METADATA).
     ///
@@ -520,4 +527,32 @@ pub struct ExportArgs {
     /// Write here instead of standard output.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
+    /// The file format (default: from --out's extension, else csv).
+    #[arg(long, value_enum)]
+    pub format: Option<ExportFormat>,
+}
+
+/// What `export` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExportFormat {
+    /// Comma-separated values (a table, or a gesture's samples).
+    Csv,
+    /// MCAP with JSON messages for Foxglove (a gesture; needs --out).
+    Mcap,
+    /// OpenSense quaternion orientations (a fused gesture).
+    Sto,
+    /// OpenSim joint angles in degrees (a fused gesture).
+    Mot,
+}
+
+impl ExportFormat {
+    /// The name, as on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Csv => "csv",
+            Self::Mcap => "mcap",
+            Self::Sto => "sto",
+            Self::Mot => "mot",
+        }
+    }
 }

@@ -171,6 +171,13 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         anyhow::bail!("no pitch could be fused");
     }
     let csv = write_csv(&store, out, &fused.fused)?;
+    // Foxglove's MCAP of the first pitch, OpenSim's files of every pitch
+    let mut exported = Vec::new();
+    for (i, f) in fused.fused.iter().enumerate() {
+        let stem = format!("pitch-{}", f.number);
+        let files = crate::export::gesture_files(&store, f.gesture, out, &stem, i == 0)?;
+        exported.extend(files);
+    }
     println!();
     println!("per-pitch joint loads ({} pitches):", fused.fused.len());
     let stats = crate::stats::collect(&store, Some(inkine_store::SessionId(session)))?;
@@ -181,5 +188,9 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         db.display(),
         out.display()
     );
+    println!("for Foxglove (3D skeleton, plots) and OpenSim (OpenSense .sto, joint angles .mot):");
+    for f in &exported {
+        println!("  {}", f.display());
+    }
     Ok(())
 }

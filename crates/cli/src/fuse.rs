@@ -50,6 +50,8 @@ struct Fused {
     joints: Vec<inkine_store::JointSeries>,
     stats: PitchStats,
     peaks: Vec<SegmentPeakRow>,
+    /// Segment poses for the exports (SEGMENT_POSE).
+    poses: Vec<inkine_store::SegmentPoseSeries>,
 }
 
 /// One fused gesture, for the summary.
@@ -341,6 +343,7 @@ fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fused> {
         })
         .collect();
     Ok(Fused {
+        poses: crate::export::poses::segment_poses(&p.skeleton, &out, &p.grid_base_s, n),
         joints,
         stats,
         peaks,
@@ -416,6 +419,7 @@ pub fn fuse_all(
         match r {
             Ok(f) => {
                 store.replace_physics(p.gesture.id, &f.joints, &f.stats, &f.peaks)?;
+                store.replace_poses(p.gesture.id, &f.poses)?;
                 fused.push(FusedGesture {
                     gesture: p.gesture.id,
                     session: p.gesture.session,
