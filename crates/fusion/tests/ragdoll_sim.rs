@@ -427,3 +427,24 @@ fn swing_carries_the_bat_and_predicts_its_speed() {
     assert!(m.efficiency > 0.999);
     assert!((m.bat_minus_hand_peak_s).abs() < 0.05);
 }
+
+#[test]
+fn free_ragdoll_joints_hold_at_ball_release() {
+    // Up to the instant of the largest rates: the joints' separation is what the solver
+    // leaves (the ragdoll-method note: 0.4–0.7 mm at 1 iteration, 0.04 mm at 4).
+    let case = noise_free_pitch(0.25, 0.0);
+    let mut ragdoll =
+        Ragdoll::new(case.skeleton.clone(), RagdollSettings::default(), DT).expect("builds");
+    ragdoll.fuse(&case.input).expect("fuses");
+    let engine = ragdoll.engine();
+    let mut worst: f64 = 0.0;
+    for i in 1..case.skeleton.len() {
+        let parent = engine.world.bodies.get(engine.bodies[i - 1]).expect("body");
+        let child = engine.world.bodies.get(engine.bodies[i]).expect("body");
+        let d = case.skeleton.segments[i - 1].distal_joint_m;
+        let anchor = *parent.position() * rapier3d_f64::math::Vector::new(d.x, d.y, d.z);
+        worst = worst.max((anchor - child.position().translation).length());
+    }
+    eprintln!("largest joint separation at release: {:.4} mm", worst * 1e3);
+    assert!(worst < 0.5e-3, "joint separation {:.3} mm", worst * 1e3);
+}

@@ -1,6 +1,6 @@
 //! The Rapier world of a skeleton: one dynamic rigid body per segment, joined by
 //! impulse joints, configured the way the ragdoll-method and Rapier notes measured to
-//! work: `dt` = the sample period, 4 solver iterations, gravity passed as zero (the
+//! work: `dt` = the sample period, 3 solver iterations, gravity passed as zero (the
 //! applied impulses already contain it), no sleeping, no CCD, no gyroscopic forces, fast
 //! rotation allowed, no colliders (mass properties are set directly) and contacts
 //! between jointed segments disabled.
@@ -35,8 +35,14 @@ use inkine_frames::Orientation;
 /// Engine configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EngineSettings {
-    /// Solver iterations = substeps per step (TGS-soft). 4 leaves about 0.04 mm of joint
-    /// separation; 1 leaves 0.4–0.7 mm; 16 is *less* accurate under the driven motion.
+    /// Solver iterations = substeps per step (TGS-soft). Measured on the simulator's
+    /// noise-free pitch (free ragdoll, default limits on, largest joint separation at
+    /// ball release / largest arm orientation error): 4 → 0.24 mm / 0.24°, 3 → 0.37 mm
+    /// / 0.17°, 2 → 0.67 mm / 0.12°; force and moment errors stay within 0.25 % of peak
+    /// at all three, and the end-to-end figures do not move. More substeps hold the
+    /// joints tighter but project the exact fast-rotation velocities harder (16 is less
+    /// accurate than 4). The default, 3, keeps the separation under 0.5 mm at a quarter
+    /// less solver work than 4.
     pub solver_iterations: usize,
     /// Warm-start the joint rows from the previous step.
     pub warmstart_joints: bool,
@@ -59,7 +65,7 @@ pub struct EngineSettings {
 impl Default for EngineSettings {
     fn default() -> Self {
         Self {
-            solver_iterations: 4,
+            solver_iterations: 3,
             warmstart_joints: false,
             solver_inertia_scale: 100.0,
         }

@@ -93,8 +93,15 @@ fn argmax(values: impl Iterator<Item = f64>) -> (f64, usize) {
         })
 }
 
+/// CoM speed of segment `i` at sample `k`; 0 where the output has no such sample.
 fn speed(out: &FusionOutput, skeleton: &Skeleton, i: usize, k: usize) -> f64 {
-    out.segments[i].linear_momentum_world_n_s[k].norm() / skeleton.segments[i].mass_kg
+    match (out.segments.get(i), skeleton.segments.get(i)) {
+        (Some(series), Some(model)) => series
+            .linear_momentum_world_n_s
+            .get(k)
+            .map_or(0.0, |p| p.norm() / model.mass_kg),
+        _ => 0.0,
+    }
 }
 
 /// SWING_SEGMENT_METADATA for every node of a fused gesture.
@@ -457,6 +464,82 @@ mod tests {
         }
         let m = pitch_metrics(&skeleton, &out, &wrapped, None).unwrap();
         assert!((m.peak_internal_rotation_velocity_rad_s.0 - rate).abs() < 1e-3 * rate);
+    }
+
+    /// An input whose node `i` reads a specific force peaking at (10 + i)·g at sample
+    /// 20 + i and a rate peaking at 30 + i rad/s at sample 40 + i, times `scale`.
+    fn peaked_input(skeleton: &Skeleton, n: usize, scale: f64) -> GestureInput {
+        let nodes = (0..skeleton.len())
+            .map(|i| {
+                let bump = |k: usize, at: usize, top: f64| {
+                    top * scale * (-(((k as f64) - at as f64) / 3.0).powi(2)).exp()
+                };
+                crate::kinetics::NodeStream {
+                    specific_force_node_m_s2: (0..n)
+                        .map(|k| {
+                            Vector3::new(0.0, 9.81 + bump(k, 20 + i, (10.0 + i as f64) * 9.81), 0.0)
+                        })
+                        .collect(),
+                    omega_node_rad_s: (0..n)
+                        .map(|k| Vector3::new(bump(k, 40 + i, 30.0 + i as f64), 0.0, 0.0))
+                        .collect(),
+                    orientation: vec![Orientation::identity(); n],
+                }
+            })
+            .collect();
+        GestureInput {
+            sample_period_s: 1e-3,
+            nodes,
+            correction_samples: Vec::new(),
+            release_sample: None,
+        }
+    }
+
+    #[test]
+    fn segment_peaks_and_their_session_statistics() {
+        let (skeleton, out) = swing();
+        let a = segment_peaks(&skeleton, &peaked_input(&skeleton, 100, 1.0), &out);
+        let b = segment_peaks(&skeleton, &peaked_input(&skeleton, 100, 2.0), &out);
+        assert_eq!(a.len(), skeleton.len());
+        for (i, p) in a.iter().enumerate() {
+            assert_eq!(p.segment, skeleton.segments[i].kind);
+            assert_eq!(p.peak_acceleration_index, 20 + i);
+            assert_eq!(p.peak_angular_velocity_index, 40 + i);
+            let acc = 9.81 + (10.0 + i as f64) * 9.81;
+            assert!((p.peak_acceleration_m_s2 - acc).abs() < 1e-9);
+            assert!((p.peak_angular_velocity_rad_s - (30.0 + i as f64)).abs() < 1e-9);
+        }
+        // The hand's fused speed peaks at 20 m/s = 44.74 mph.
+        assert!((a[4].peak_speed_mph - 20.0 * MPH_PER_M_S).abs() < 1e-9);
+        let session = session_segment_metadata(&[a.clone(), b.clone()]);
+        assert_eq!(session.len(), skeleton.len());
+        let hand = session
+            .iter()
+            .find(|s| s.segment == SegmentKind::Hand)
+            .unwrap();
+        let w = hand.angular_velocity_rad_s.unwrap();
+        assert_eq!(w.count, 2);
+        assert!((w.mean - 1.5 * 34.0).abs() < 1e-9);
+        assert!((w.min - 34.0).abs() < 1e-9 && (w.max - 68.0).abs() < 1e-9);
+        assert!((w.sd - 34.0 / 2f64.sqrt()).abs() < 1e-9);
+        assert_eq!(hand.speed_mph.unwrap().sd, 0.0);
+    }
+
+    #[test]
+    fn session_pitch_summary_of_two_pitches() {
+        let pitch = |x: f64| PitchMetrics {
+            max_external_rotation_rad: (x, 1),
+            peak_internal_rotation_velocity_rad_s: (10.0 * x, 2),
+            peak_elbow_varus_n_m: (100.0 * x, 3),
+            peak_shoulder_internal_rotation_n_m: (90.0 * x, 4),
+            peak_shoulder_distraction_n: (1000.0 * x, 5),
+            ball_release_index: 6,
+        };
+        let s = session_pitch_summary(&[pitch(1.0), pitch(3.0)]);
+        let varus = s[2].unwrap();
+        assert!((varus.mean - 200.0).abs() < 1e-9 && varus.min == 100.0 && varus.max == 300.0);
+        assert!(s.iter().all(|v| v.is_some_and(|v| v.count == 2)));
+        assert!(session_pitch_summary(&[]).iter().all(Option::is_none));
     }
 
     #[test]
