@@ -116,8 +116,88 @@ pub enum Command {
     /// --out (default `inkine-demo/`), then into the database inside it
     /// (`inkine.db`; --db is ignored): init, player, nodes, session, import,
     /// calibrate, fuse; prints the per-pitch joint-load summary and writes
-    /// each pitch's joint loads as CSV (`pitch-N-joints.csv`).
+    /// each pitch's joint loads as CSV (`pitch-N-joints.csv`) and the first
+    /// pitch's figures (`pitch-N-forces.png`, `-torques.png`, `-hand-calib.png`).
     Demo(DemoArgs),
+    /// Figures of a gesture like the thesis' (PNG or SVG, by the file's extension).
+    ///
+    /// `--what raw` or `calib`: each node's gyroscope and accelerometer per
+    /// axis (counts, or SI after calibration); `angles`, `forces` or
+    /// `torques`: each fused joint's angles or loads per axis. `--node` and
+    /// `--joint` keep only those; `--camera-average` overlays the 100 Hz
+    /// moving average a camera system would see.
+    Plot(PlotArgs),
+    /// A fused gesture against the simulator's truth and the camera baseline.
+    ///
+    /// Reads the truth CSV `inkine sim` wrote for the gesture (and the
+    /// scenario beside it, or `--scenario`) and prints RMS and peak errors
+    /// per joint of the fused gesture and of the 100 and 400 Hz optical
+    /// baselines.
+    Eval(EvalArgs),
+}
+
+/// What `plot` draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlotWhat {
+    /// Raw node data, counts.
+    Raw,
+    /// Calibrated node data, SI.
+    Calib,
+    /// Joint angles.
+    Angles,
+    /// Joint forces.
+    Forces,
+    /// Joint torques.
+    Torques,
+}
+
+/// `inkine plot`
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// The gesture.
+    #[arg(long)]
+    pub gesture: i64,
+    /// What to draw.
+    #[arg(long, value_enum, default_value = "raw")]
+    pub what: PlotWhat,
+    /// Only these nodes (raw, calib); repeat for more.
+    #[arg(long)]
+    pub node: Vec<u8>,
+    /// Only these joints (angles, forces, torques); repeat for more.
+    #[arg(long)]
+    pub joint: Vec<String>,
+    /// Overlay the 100 Hz moving average a camera system would see.
+    #[arg(long)]
+    pub camera_average: bool,
+    /// The figure file (.png or .svg).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Figure width, px.
+    #[arg(long, default_value_t = 1200)]
+    pub width: u32,
+    /// Height of one panel, px.
+    #[arg(long, default_value_t = 260)]
+    pub row_height: u32,
+    /// Print what was drawn as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `inkine eval`
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The fused gesture.
+    #[arg(long)]
+    pub gesture: i64,
+    /// The truth CSV `inkine sim` wrote for it.
+    #[arg(long)]
+    pub truth: PathBuf,
+    /// The scenario file (default: scenario.json beside the truth).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Print the table as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// How `fuse` turns the measurements into loads.

@@ -178,6 +178,9 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         let files = crate::export::gesture_files(&store, f.gesture, out, &stem, i == 0)?;
         exported.extend(files);
     }
+    // the first pitch's joint loads and hand data as figures (node 1: hand)
+    let first = &fused.fused[0];
+    let figures = crate::plot::demo_figures(&store, out, first.gesture, first.number, 1)?;
     println!();
     println!("per-pitch joint loads ({} pitches):", fused.fused.len());
     let stats = crate::stats::collect(&store, Some(inkine_store::SessionId(session)))?;
@@ -190,6 +193,10 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     );
     println!("for Foxglove (3D skeleton, plots) and OpenSim (OpenSense .sto, joint angles .mot):");
     for f in &exported {
+        println!("  {}", f.display());
+    }
+    println!("figures of pitch {}:", first.number);
+    for f in &figures {
         println!("  {}", f.display());
     }
     Ok(())

@@ -8,6 +8,7 @@
 mod args;
 mod calibrate;
 mod demo;
+mod eval;
 mod export;
 mod fuse;
 mod import;
@@ -15,6 +16,7 @@ mod inspect;
 mod orient;
 mod output;
 mod people;
+mod plot;
 mod simulate;
 mod stats;
 
@@ -66,5 +68,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Fuse(a) => fuse::run(&db, &a),
         Command::Stats(a) => stats::run(&db, &a),
         Command::Demo(a) => demo::run(&a),
+        Command::Plot(a) => plot::run(&db, &a),
+        Command::Eval(a) => eval::run(&db, &a),
     }
 }
