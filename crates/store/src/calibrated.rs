@@ -2,6 +2,7 @@
 //! gesture's raw samples after the node's calibration, in SI units.
 
 use crate::Store;
+use crate::bulk::{Cell, insert_rows};
 use crate::error::{Result, StoreError};
 use crate::model::*;
 use rusqlite::params;
@@ -38,6 +39,10 @@ impl CalibTable {
     }
 }
 
+/// The columns both calibrated tables share.
+const COLUMNS: &str = "PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, BASE_TIME_S, ACC_X_M_S2, \
+    ACC_Y_M_S2, ACC_Z_M_S2, GYRO_X_RAD_S, GYRO_Y_RAD_S, GYRO_Z_RAD_S";
+
 impl Store {
     /// Replaces a node's calibrated samples of a gesture (both tables), in
     /// one transaction.
@@ -69,38 +74,56 @@ impl Store {
                 &format!("DELETE FROM {name} WHERE PLAYER_GESTURES_SEQ_ID = ?1 AND NODE_ID = ?2"),
                 params![gesture.0, node],
             )?;
-            let mut stmt =
-                tx.prepare_cached(&format!(
-                "INSERT INTO {name} (PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, BASE_TIME_S,
-                    ACC_X_M_S2, ACC_Y_M_S2, ACC_Z_M_S2, GYRO_X_RAD_S, GYRO_Y_RAD_S, GYRO_Z_RAD_S{})
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10{})",
-                if table == CalibTable::Stream { ", FLAGS" } else { "" },
-                if table == CalibTable::Stream { ", ?11" } else { "" },
-            ))?;
-            for (i, s) in rows.iter().enumerate() {
-                let base = params![
-                    gesture.0,
-                    node,
-                    i as i64,
-                    s.base_time_s,
-                    s.acc_m_s2[0],
-                    s.acc_m_s2[1],
-                    s.acc_m_s2[2],
-                    s.gyro_rad_s[0],
-                    s.gyro_rad_s[1],
-                    s.gyro_rad_s[2],
-                ];
-                if table == CalibTable::Stream {
-                    let mut all: Vec<&dyn rusqlite::ToSql> = base.to_vec();
-                    all.push(&s.flags);
-                    stmt.execute(all.as_slice())?;
-                } else {
-                    stmt.execute(base)?;
-                }
+            let row = |i: usize, s: &CalibSample| {
+                [
+                    Cell::Int(gesture.0),
+                    Cell::Int(i64::from(node)),
+                    Cell::Int(i as i64),
+                    Cell::Real(s.base_time_s),
+                    Cell::Real(s.acc_m_s2[0]),
+                    Cell::Real(s.acc_m_s2[1]),
+                    Cell::Real(s.acc_m_s2[2]),
+                    Cell::Real(s.gyro_rad_s[0]),
+                    Cell::Real(s.gyro_rad_s[1]),
+                    Cell::Real(s.gyro_rad_s[2]),
+                ]
+            };
+            if table == CalibTable::Stream {
+                insert_rows(
+                    &tx,
+                    name,
+                    &format!("{COLUMNS}, FLAGS"),
+                    rows.iter().enumerate().map(|(i, s)| {
+                        let r = row(i, s);
+                        let mut all = [Cell::Int(i64::from(s.flags)); 11];
+                        all[..10].copy_from_slice(&r);
+                        all
+                    }),
+                )?;
+            } else {
+                insert_rows(
+                    &tx,
+                    name,
+                    COLUMNS,
+                    rows.iter().enumerate().map(|(i, s)| row(i, s)),
+                )?;
             }
         }
         tx.commit()?;
         Ok(())
+    }
+
+    /// How many calibrated samples a node has in a gesture (what `fuse`
+    /// checks before reading anything).
+    pub fn calibrated_count(&self, gesture: GestureId, node: u8, table: CalibTable) -> Result<u64> {
+        let name = table.name();
+        let n: i64 = self
+            .conn
+            .prepare_cached(&format!(
+                "SELECT count(*) FROM {name} WHERE PLAYER_GESTURES_SEQ_ID = ?1 AND NODE_ID = ?2"
+            ))?
+            .query_row(params![gesture.0, node], |r| r.get(0))?;
+        Ok(n as u64)
     }
 
     /// A node's calibrated samples of a gesture, in order.

@@ -11,6 +11,7 @@
 //! one transaction, a process killed mid-import leaves the database as it
 //! was before that file.
 
+use crate::bulk::{Cell, insert_rows};
 use crate::error::{Result, StoreError};
 use crate::framing::{FramingParams, Marker, Window, window_of, windows};
 use crate::model::*;
@@ -487,72 +488,6 @@ impl Store {
     }
 }
 
-/// A column value of a sample row.
-#[derive(Debug, Clone, Copy)]
-enum Cell {
-    Int(i64),
-    Real(f64),
-}
-
-impl rusqlite::ToSql for Cell {
-    fn to_sql(&self) -> rusqlite::Result<rusqlite::types::ToSqlOutput<'_>> {
-        Ok(match *self {
-            Cell::Int(v) => v.into(),
-            Cell::Real(v) => v.into(),
-        })
-    }
-}
-
-/// Rows per multi-row INSERT: one statement step per 64 rows instead of
-/// one per row is most of what makes bulk inserts fast in SQLite.
-const BATCH_ROWS: usize = 64;
-
-/// Inserts rows of `C` cells into `table (columns)` with cached multi-row
-/// statements, binding every value (never formatting one into SQL).
-fn insert_rows<const C: usize>(
-    tx: &rusqlite::Transaction<'_>,
-    table: &str,
-    columns: &str,
-    rows: impl Iterator<Item = [Cell; C]>,
-) -> rusqlite::Result<()> {
-    let tuple = format!("({})", vec!["?"; C].join(","));
-    let sql = |n: usize| {
-        format!(
-            "INSERT INTO {table} ({columns}) VALUES {}",
-            vec![tuple.as_str(); n].join(",")
-        )
-    };
-    let mut batch = tx.prepare_cached(&sql(BATCH_ROWS))?;
-    let mut single = tx.prepare_cached(&sql(1))?;
-    let mut pending: Vec<[Cell; C]> = Vec::with_capacity(BATCH_ROWS);
-    let mut flush = |pending: &mut Vec<[Cell; C]>, full: bool| -> rusqlite::Result<()> {
-        if full {
-            for (r, row) in pending.iter().enumerate() {
-                for (c, v) in row.iter().enumerate() {
-                    batch.raw_bind_parameter(r * C + c + 1, v)?;
-                }
-            }
-            batch.raw_execute()?;
-        } else {
-            for row in pending.iter() {
-                for (c, v) in row.iter().enumerate() {
-                    single.raw_bind_parameter(c + 1, v)?;
-                }
-                single.raw_execute()?;
-            }
-        }
-        pending.clear();
-        Ok(())
-    };
-    for row in rows {
-        pending.push(row);
-        if pending.len() == BATCH_ROWS {
-            flush(&mut pending, true)?;
-        }
-    }
-    flush(&mut pending, false)
-}
-
 const IMU_COLUMNS: &str = "PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, NODE_TIME_MS, \
     BASE_TIME_S, GYRO_PITCH_COUNTS, GYRO_ROLL_COUNTS, GYRO_YAW_COUNTS, ACC_X_COUNTS, \
     ACC_Y_COUNTS, ACC_Z_COUNTS";
@@ -561,7 +496,7 @@ fn imu_rows(
     gesture: i64,
     node: u8,
     rows: &[(f64, RawImuSample)],
-) -> impl Iterator<Item = [Cell; 11]> + '_ {
+) -> impl Iterator<Item = [Cell<'static>; 11]> + '_ {
     rows.iter().enumerate().map(move |(i, (t, s))| {
         let c = |v: u16| Cell::Int(i64::from(v));
         [

@@ -12,6 +12,7 @@
 //! never block the importer and a killed import leaves the database as it
 //! was before that file.
 
+mod bulk;
 pub mod calibrated;
 pub mod error;
 pub mod framing;
@@ -56,6 +57,9 @@ impl Store {
         // leaves the main file untouched.
         conn.pragma_update(None, "journal_mode", "WAL")?;
         conn.pragma_update(None, "synchronous", "NORMAL")?;
+        // a file's import is one transaction of up to millions of rows: a
+        // 64 MiB page cache keeps it from spilling pages to the WAL early
+        conn.pragma_update(None, "cache_size", -65536)?;
         Self::setup(conn, schema::SCHEMA_VERSION)
     }
 

@@ -1,9 +1,11 @@
 //! Fused joint loads and pitching statistics (`GESTURE_PHYSICS`,
-//! `SWING_METADATA`, `SWING_SEGMENT_METADATA`, `SESSION_METADATA`): written
-//! by `inkine fuse`, read by `inkine stats`.
+//! `SWING_METADATA`, `SWING_SEGMENT_METADATA`, `SESSION_METADATA`,
+//! `SESSION_SEGMENT_METADATA`): written by `inkine fuse`, read by
+//! `inkine stats`.
 
-use crate::error::Result;
-use crate::model::{GestureId, SessionId};
+use crate::bulk::{Cell, insert_rows};
+use crate::error::{Result, StoreError};
+use crate::model::{GestureId, Segment, SessionId};
 use crate::{Store, sessions};
 use rusqlite::{OptionalExtension, params};
 use serde::{Deserialize, Serialize};
@@ -122,6 +124,34 @@ pub struct SessionPitchSummary {
     pub peak_distraction_n: Option<Spread>,
 }
 
+/// One segment's peaks over a session (`SESSION_SEGMENT_METADATA`): the
+/// mean, sd, minimum and maximum over the session's fused gestures of the
+/// per-gesture peaks in `SWING_SEGMENT_METADATA`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionSegmentSummary {
+    /// The segment.
+    pub segment: Segment,
+    /// The node the session placed on it, if any.
+    pub node: Option<u8>,
+    /// Peak segment speed, m/s.
+    pub peak_speed_m_s: Option<Spread>,
+    /// Peak specific force, m/s².
+    pub peak_acc_m_s2: Option<Spread>,
+    /// Peak angular rate, rad/s.
+    pub peak_omega_rad_s: Option<Spread>,
+}
+
+/// A gesture's per-node peaks as stored, for the session statistics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GestureSegmentPeaks {
+    /// The gesture.
+    pub gesture: GestureId,
+    /// Its number in the session.
+    pub number: u32,
+    /// One row per node.
+    pub peaks: Vec<SegmentPeakRow>,
+}
+
 fn spread(r: &rusqlite::Row<'_>, i: usize) -> rusqlite::Result<Option<Spread>> {
     let mean: Option<f64> = r.get(i)?;
     Ok(match mean {
@@ -157,36 +187,35 @@ impl Store {
                 [gesture.0],
             )?;
         }
-        {
-            let mut stmt = tx.prepare_cached(
-                "INSERT INTO GESTURE_PHYSICS (PLAYER_GESTURES_SEQ_ID, JOINT, SAMPLE_INDEX,
-                    BASE_TIME_S, FORCE_X_N, FORCE_Y_N, FORCE_Z_N, TORQUE_X_N_M, TORQUE_Y_N_M,
-                    TORQUE_Z_N_M, IMPULSE_X_N_S, IMPULSE_Y_N_S, IMPULSE_Z_N_S, ANGLE_X_RAD,
-                    ANGLE_Y_RAD, ANGLE_Z_RAD)
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)",
+        for j in joints {
+            insert_rows(
+                &tx,
+                "GESTURE_PHYSICS",
+                "PLAYER_GESTURES_SEQ_ID, JOINT, SAMPLE_INDEX, BASE_TIME_S, FORCE_X_N, FORCE_Y_N, \
+                 FORCE_Z_N, TORQUE_X_N_M, TORQUE_Y_N_M, TORQUE_Z_N_M, IMPULSE_X_N_S, \
+                 IMPULSE_Y_N_S, IMPULSE_Z_N_S, ANGLE_X_RAD, ANGLE_Y_RAD, ANGLE_Z_RAD",
+                j.samples.iter().map(|s| {
+                    let r = Cell::Real;
+                    [
+                        Cell::Int(gesture.0),
+                        Cell::Text(&j.joint),
+                        Cell::Int(i64::from(s.sample_index)),
+                        r(s.base_time_s),
+                        r(s.force_n[0]),
+                        r(s.force_n[1]),
+                        r(s.force_n[2]),
+                        r(s.torque_n_m[0]),
+                        r(s.torque_n_m[1]),
+                        r(s.torque_n_m[2]),
+                        r(s.impulse_n_s[0]),
+                        r(s.impulse_n_s[1]),
+                        r(s.impulse_n_s[2]),
+                        r(s.angle_rad[0]),
+                        r(s.angle_rad[1]),
+                        r(s.angle_rad[2]),
+                    ]
+                }),
             )?;
-            for j in joints {
-                for s in &j.samples {
-                    stmt.execute(params![
-                        gesture.0,
-                        j.joint,
-                        s.sample_index,
-                        s.base_time_s,
-                        s.force_n[0],
-                        s.force_n[1],
-                        s.force_n[2],
-                        s.torque_n_m[0],
-                        s.torque_n_m[1],
-                        s.torque_n_m[2],
-                        s.impulse_n_s[0],
-                        s.impulse_n_s[1],
-                        s.impulse_n_s[2],
-                        s.angle_rad[0],
-                        s.angle_rad[1],
-                        s.angle_rad[2],
-                    ])?;
-                }
-            }
         }
         tx.execute(
             "INSERT INTO SWING_METADATA (PLAYER_GESTURES_SEQ_ID, START_INDEX, END_INDEX,
@@ -383,6 +412,143 @@ impl Store {
     }
 }
 
+impl Store {
+    /// The stored per-node peaks of a session's fused gestures, by gesture
+    /// number then segment (chain order: hand to hip).
+    pub fn segment_peaks(&self, session: SessionId) -> Result<Vec<GestureSegmentPeaks>> {
+        sessions::require_session(&self.conn, session)?;
+        let mut stmt = self.conn.prepare(
+            "SELECT g.PLAYER_GESTURES_SEQ_ID, g.GESTURE_NUMBER, m.NODE_ID, m.SEGMENT,
+                m.PEAK_ACC_M_S2, m.PEAK_ACC_INDEX, m.PEAK_OMEGA_RAD_S, m.PEAK_OMEGA_INDEX,
+                m.PEAK_SPEED_M_S
+             FROM SWING_SEGMENT_METADATA m JOIN PLAYER_GESTURES g USING (PLAYER_GESTURES_SEQ_ID)
+             WHERE g.PLAYER_SESSIONS_SEQ_ID = ?1
+             ORDER BY g.GESTURE_NUMBER, m.SWING_SEGMENT_METADATA_SEQ_ID",
+        )?;
+        let mut rows = stmt.query([session.0])?;
+        let mut out: Vec<GestureSegmentPeaks> = Vec::new();
+        while let Some(r) = rows.next()? {
+            let gesture = GestureId(r.get(0)?);
+            let peak = |i: usize| -> rusqlite::Result<Peak> {
+                Ok(Peak {
+                    value: r.get::<_, Option<f64>>(i)?.unwrap_or(f64::NAN),
+                    index: r.get::<_, Option<u32>>(i + 1)?.unwrap_or(0),
+                })
+            };
+            let row = SegmentPeakRow {
+                node: r.get::<_, Option<u8>>(2)?.unwrap_or(0),
+                segment: r.get(3)?,
+                peak_acc: peak(4)?,
+                peak_omega: peak(6)?,
+                peak_speed_m_s: r.get::<_, Option<f64>>(8)?.unwrap_or(f64::NAN),
+            };
+            match out.last_mut() {
+                Some(last) if last.gesture == gesture => last.peaks.push(row),
+                _ => out.push(GestureSegmentPeaks {
+                    gesture,
+                    number: r.get(1)?,
+                    peaks: vec![row],
+                }),
+            }
+        }
+        Ok(out)
+    }
+
+    /// Replaces the session's per-segment summary, in one transaction.
+    pub fn replace_session_segment_summary(
+        &mut self,
+        session: SessionId,
+        rows: &[SessionSegmentSummary],
+    ) -> Result<()> {
+        sessions::require_session(&self.conn, session)?;
+        for (i, a) in rows.iter().enumerate() {
+            if rows[i + 1..].iter().any(|b| b.segment == a.segment) {
+                return Err(StoreError::Invalid {
+                    field: "session segment summary",
+                    value: a.segment.to_string(),
+                    why: "one row per segment",
+                });
+            }
+        }
+        let tx = self.conn.transaction()?;
+        tx.execute(
+            "DELETE FROM SESSION_SEGMENT_METADATA WHERE PLAYER_SESSIONS_SEQ_ID = ?1",
+            [session.0],
+        )?;
+        let f = |x: Option<Spread>| -> [Option<f64>; 4] {
+            match x {
+                Some(x) => [Some(x.mean), Some(x.sd), Some(x.min), Some(x.max)],
+                None => [None; 4],
+            }
+        };
+        {
+            let mut stmt = tx.prepare(
+                "INSERT INTO SESSION_SEGMENT_METADATA (PLAYER_SESSIONS_SEQ_ID, NODE_ID, SEGMENT,
+                    SPEED_MEAN_M_S, SPEED_STD_M_S, SPEED_MIN_M_S, SPEED_MAX_M_S,
+                    ACC_MEAN_M_S2, ACC_STD_M_S2, ACC_MIN_M_S2, ACC_MAX_M_S2,
+                    OMEGA_MEAN_RAD_S, OMEGA_STD_RAD_S, OMEGA_MIN_RAD_S, OMEGA_MAX_RAD_S)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)",
+            )?;
+            for r in rows {
+                let [a, b, c] = [
+                    f(r.peak_speed_m_s),
+                    f(r.peak_acc_m_s2),
+                    f(r.peak_omega_rad_s),
+                ];
+                stmt.execute(params![
+                    session.0,
+                    r.node,
+                    r.segment.as_str(),
+                    a[0],
+                    a[1],
+                    a[2],
+                    a[3],
+                    b[0],
+                    b[1],
+                    b[2],
+                    b[3],
+                    c[0],
+                    c[1],
+                    c[2],
+                    c[3],
+                ])?;
+            }
+        }
+        tx.commit()?;
+        Ok(())
+    }
+
+    /// The session's per-segment summary, in chain order (hand to hip);
+    /// empty until `fuse` has written one.
+    pub fn session_segment_summary(
+        &self,
+        session: SessionId,
+    ) -> Result<Vec<SessionSegmentSummary>> {
+        sessions::require_session(&self.conn, session)?;
+        let mut stmt = self.conn.prepare(
+            "SELECT SEGMENT, NODE_ID,
+                SPEED_MEAN_M_S, SPEED_STD_M_S, SPEED_MIN_M_S, SPEED_MAX_M_S,
+                ACC_MEAN_M_S2, ACC_STD_M_S2, ACC_MIN_M_S2, ACC_MAX_M_S2,
+                OMEGA_MEAN_RAD_S, OMEGA_STD_RAD_S, OMEGA_MIN_RAD_S, OMEGA_MAX_RAD_S
+             FROM SESSION_SEGMENT_METADATA WHERE PLAYER_SESSIONS_SEQ_ID = ?1",
+        )?;
+        let mut rows = stmt.query([session.0])?;
+        let mut out = Vec::new();
+        while let Some(r) = rows.next()? {
+            let segment: String = r.get(0)?;
+            out.push(SessionSegmentSummary {
+                segment: segment.parse()?,
+                node: r.get(1)?,
+                peak_speed_m_s: spread(r, 2)?,
+                peak_acc_m_s2: spread(r, 6)?,
+                peak_omega_rad_s: spread(r, 10)?,
+            });
+        }
+        out.sort_by_key(|s| Segment::ALL.iter().position(|x| *x == s.segment));
+        Ok(out)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -495,5 +661,46 @@ mod tests {
             s.replace_physics(GestureId(999), &[], &stats(1.0), &[])
                 .is_err()
         );
+        let stored = s.segment_peaks(session).unwrap();
+        assert_eq!(stored.len(), 1);
+        assert_eq!((stored[0].gesture, stored[0].number), (g, 1));
+        assert_eq!(stored[0].peaks, peaks);
+    }
+
+    #[test]
+    fn session_segment_summary_replaces_and_reads_back_in_chain_order() {
+        let (mut s, session, _) = one_gesture();
+        assert!(s.session_segment_summary(session).unwrap().is_empty());
+        let sp = |mean: f64| {
+            Some(Spread {
+                mean,
+                sd: 1.0,
+                min: mean - 2.0,
+                max: mean + 2.0,
+            })
+        };
+        let row = |segment, node, v| SessionSegmentSummary {
+            segment,
+            node,
+            peak_speed_m_s: sp(v),
+            peak_acc_m_s2: sp(10.0 * v),
+            peak_omega_rad_s: None,
+        };
+        let rows = vec![
+            row(Segment::Hip, None, 2.0),
+            row(Segment::Hand, Some(1), 20.0),
+        ];
+        s.replace_session_segment_summary(session, &rows).unwrap();
+        s.replace_session_segment_summary(session, &rows).unwrap();
+        let back = s.session_segment_summary(session).unwrap();
+        assert_eq!(back, vec![rows[1].clone(), rows[0].clone()]);
+        // a segment twice is refused and the stored summary stays whole
+        let twice = vec![rows[0].clone(), rows[0].clone()];
+        assert!(s.replace_session_segment_summary(session, &twice).is_err());
+        assert_eq!(s.session_segment_summary(session).unwrap().len(), 2);
+        assert!(matches!(
+            s.session_segment_summary(SessionId(77)),
+            Err(StoreError::NotFound { .. })
+        ));
     }
 }

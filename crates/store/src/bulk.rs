@@ -1,0 +1,76 @@
+//! Bulk inserts: many rows per statement step, every value bound (never
+//! formatted into SQL). Sample tables take millions of rows a day; one
+//! statement step per row is what makes SQLite slow, not the B-tree.
+
+/// A column value of a bulk-inserted row.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Cell<'a> {
+    /// An integer.
+    Int(i64),
+    /// A real.
+    Real(f64),
+    /// A text (a joint name).
+    Text(&'a str),
+}
+
+impl rusqlite::ToSql for Cell<'_> {
+    fn to_sql(&self) -> rusqlite::Result<rusqlite::types::ToSqlOutput<'_>> {
+        Ok(match *self {
+            Cell::Int(v) => v.into(),
+            Cell::Real(v) => v.into(),
+            Cell::Text(v) => v.into(),
+        })
+    }
+}
+
+/// Rows per multi-row INSERT. Measured on the import bench: 64 rows per
+/// step is most of the gain over one; beyond a few hundred it flattens
+/// (and SQLite caps the bound variables per statement at 32766).
+pub(crate) const BATCH_ROWS: usize = 256;
+
+/// Inserts rows of `C` cells into `table (columns)` with cached multi-row
+/// statements. `table` and `columns` are the caller's constants, never
+/// data.
+pub(crate) fn insert_rows<'a, const C: usize>(
+    tx: &rusqlite::Transaction<'_>,
+    table: &str,
+    columns: &str,
+    rows: impl Iterator<Item = [Cell<'a>; C]>,
+) -> rusqlite::Result<()> {
+    let tuple = format!("({})", vec!["?"; C].join(","));
+    let sql = |n: usize| {
+        format!(
+            "INSERT INTO {table} ({columns}) VALUES {}",
+            vec![tuple.as_str(); n].join(",")
+        )
+    };
+    let mut batch = tx.prepare_cached(&sql(BATCH_ROWS))?;
+    let mut single = tx.prepare_cached(&sql(1))?;
+    let mut pending: Vec<[Cell<'a>; C]> = Vec::with_capacity(BATCH_ROWS);
+    let mut flush = |pending: &mut Vec<[Cell<'a>; C]>, full: bool| -> rusqlite::Result<()> {
+        if full {
+            for (r, row) in pending.iter().enumerate() {
+                for (c, v) in row.iter().enumerate() {
+                    batch.raw_bind_parameter(r * C + c + 1, v)?;
+                }
+            }
+            batch.raw_execute()?;
+        } else {
+            for row in pending.iter() {
+                for (c, v) in row.iter().enumerate() {
+                    single.raw_bind_parameter(c + 1, v)?;
+                }
+                single.raw_execute()?;
+            }
+        }
+        pending.clear();
+        Ok(())
+    };
+    for row in rows {
+        pending.push(row);
+        if pending.len() == BATCH_ROWS {
+            flush(&mut pending, true)?;
+        }
+    }
+    flush(&mut pending, false)
+}
