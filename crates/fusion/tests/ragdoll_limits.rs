@@ -62,48 +62,70 @@ fn rapier_angles(
         .collect()
 }
 
+/// The smallest margin of every shoulder and elbow pose of a simulated gesture to the
+/// skeleton's Rapier limits; panics at a pose outside them.
+fn smallest_margin(s: &Skeleton, kind: GestureKind, hand: Handedness) -> f64 {
+    let iso = inkine_frames::world::isb_from_segment();
+    let sim_hand = match hand {
+        Handedness::Right => inkine_sim::skeleton::Handedness::Right,
+        Handedness::Left => inkine_sim::skeleton::Handedness::Left,
+    };
+    let session = Scenario {
+        gestures: vec![kind],
+        hand: sim_hand,
+        errors: SensorErrors::none(),
+        lead_in_s: 0.5,
+        rest_s: 0.5,
+        ..Scenario::default()
+    }
+    .build();
+    let truth = &session.truth[0];
+    let (t0, t1) = truth.span_s();
+    let mut worst: f64 = f64::INFINITY;
+    let mut t = t0;
+    while t < t1 {
+        let sample = truth.at(t);
+        let q =
+            |i: usize| inkine_frames::from_wxyz(sample.segments[i].quat_wxyz).expect("unit") * iso;
+        for (joint, p, d) in [(JointKind::Shoulder, 1, 2), (JointKind::Elbow, 2, 3)] {
+            let rel = q(p).inverse() * q(d);
+            for (a, lo, hi) in rapier_angles(s, joint, &rel) {
+                worst = worst.min(a - lo).min(hi - a);
+                assert!(
+                    a >= lo && a <= hi,
+                    "{hand:?} {kind:?} at {t:.3} s: {joint:?} angle {:.1}° outside [{:.1}°, {:.1}°]",
+                    a.to_degrees(),
+                    lo.to_degrees(),
+                    hi.to_degrees()
+                );
+            }
+        }
+        t += 0.002;
+    }
+    worst
+}
+
 #[test]
 fn default_limits_hold_every_simulated_pose() {
-    let s = skeleton();
-    let iso = inkine_frames::world::isb_from_segment();
-    for kind in [GestureKind::Pitch, GestureKind::Swing, GestureKind::ArmRoll] {
-        let session = Scenario {
-            gestures: vec![kind],
-            errors: SensorErrors::none(),
-            lead_in_s: 0.5,
-            rest_s: 0.5,
-            ..Scenario::default()
+    for hand in [Handedness::Right, Handedness::Left] {
+        let s = Skeleton::pitcher(
+            &Anthropometrics {
+                handedness: hand,
+                ..Anthropometrics::default()
+            },
+            BodyTable::DeLeva,
+            &SessionPlacement::default(),
+        )
+        .expect("valid");
+        for kind in [GestureKind::Pitch, GestureKind::Swing, GestureKind::ArmRoll] {
+            let worst = smallest_margin(&s, kind, hand);
+            eprintln!(
+                "{hand:?} {kind:?}: smallest margin to a limit {:.2}°",
+                worst.to_degrees()
+            );
         }
-        .build();
-        let truth = &session.truth[0];
-        let (t0, t1) = truth.span_s();
-        let mut worst: f64 = f64::INFINITY;
-        let mut t = t0;
-        while t < t1 {
-            let sample = truth.at(t);
-            let q = |i: usize| {
-                inkine_frames::from_wxyz(sample.segments[i].quat_wxyz).expect("unit") * iso
-            };
-            for (joint, p, d) in [(JointKind::Shoulder, 1, 2), (JointKind::Elbow, 2, 3)] {
-                let rel = q(p).inverse() * q(d);
-                for (a, lo, hi) in rapier_angles(&s, joint, &rel) {
-                    worst = worst.min(a - lo).min(hi - a);
-                    assert!(
-                        a >= lo && a <= hi,
-                        "{kind:?} at {t:.3} s: {joint:?} angle {:.1}° outside [{:.1}°, {:.1}°]",
-                        a.to_degrees(),
-                        lo.to_degrees(),
-                        hi.to_degrees()
-                    );
-                }
-            }
-            t += 0.002;
-        }
-        eprintln!(
-            "{kind:?}: smallest margin to a limit {:.2}°",
-            worst.to_degrees()
-        );
     }
+    let s = skeleton();
     // The thesis' own shoulder ranges about the hanging arm exclude the hanging arm.
     let mut thesis = s.clone();
     let sh = thesis.joint_index(JointKind::Shoulder).expect("shoulder");
