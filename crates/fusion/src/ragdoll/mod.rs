@@ -17,6 +17,13 @@
 //! [`RagdollMode::Free`] lets the engine integrate between corrections (joints and
 //! limits regularise the data); [`RagdollMode::PoseReset`] re-poses every step to the
 //! filtered chain, exact in the noise-free limit.
+//!
+//! A held mass (the ball until release, the bat of a swing) rides on its segment in the
+//! kinetics, which load every joint proximal to it with its m·(a − g) and moments; the
+//! engine's hand body carries only the hand. The engine's mass properties never enter
+//! the loads (the inputs set each body's velocities), they only weight how the solver
+//! shares a joint correction between the bodies, so a bat welded into the engine would
+//! change the free ragdoll's pose corrections slightly but none of the formulas.
 
 mod convert;
 pub mod world;
