@@ -1,6 +1,7 @@
 //! `inkine export`: CSV of any table or of one gesture's samples; a fused
-//! gesture as MCAP for Foxglove ([`mcap`]) or as OpenSim files
-//! ([`opensim`]); and the segment poses `fuse` stores for them ([`poses`]).
+//! gesture as MCAP for Foxglove (`mcap.rs`) or as OpenSim files
+//! (`opensim.rs`); and the segment poses `fuse` stores for them
+//! (`poses.rs`).
 
 pub mod mcap;
 pub mod opensim;
