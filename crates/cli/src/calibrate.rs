@@ -8,8 +8,13 @@ use crate::people::open;
 use anyhow::Context;
 use inkine_calib::{NodeCalibration, RangeSource, StreamSettings, assemble_node_stream};
 use inkine_protocol::{CompassRecord, ImuRecord, Meta, MetaRecord, Record, TimedRecord};
-use inkine_store::{CalibSample, ChannelCalibration, GestureId, ImuRange, SessionId, Store};
+use inkine_store::{
+    CalibSample, ChannelCalibration, GestureId, ImuRange, RawCompassSample, RawImuSample,
+    RawMagSample, SessionId, Store, Stored,
+};
+use rayon::prelude::*;
 use serde::Serialize;
+use std::collections::BTreeMap;
 
 fn store_sensor(s: inkine_calib::Sensor) -> inkine_store::Sensor {
     match s {
@@ -92,138 +97,198 @@ fn flag_bits(f: &inkine_calib::SampleFlags) -> u32 {
     bits
 }
 
+/// One node's stored raw samples of one gesture, as read from the database.
+pub struct RawNode {
+    /// The gesture.
+    pub gesture: GestureId,
+    /// The node.
+    pub node: u8,
+    /// High-range samples.
+    pub high: Vec<Stored<RawImuSample>>,
+    /// Low-range samples.
+    pub low: Vec<Stored<RawImuSample>>,
+    /// Compass samples.
+    pub compass: Vec<Stored<RawCompassSample>>,
+    /// Raw magnetometer samples.
+    pub mag: Vec<Stored<RawMagSample>>,
+}
+
+impl RawNode {
+    /// Reads a node's raw samples of a gesture.
+    pub fn load(store: &Store, gesture: GestureId, node: u8) -> anyhow::Result<Self> {
+        Ok(Self {
+            gesture,
+            node,
+            high: store.raw_imu(gesture, node, ImuRange::High)?,
+            low: store.raw_imu(gesture, node, ImuRange::Low)?,
+            compass: store
+                .raw_compass(gesture, node)?
+                .into_iter()
+                .map(|(_, c)| c)
+                .collect(),
+            mag: store.raw_mag(gesture, node)?,
+        })
+    }
+
+    /// The gesture rebuilt through the calibration: the calibrated 1 kHz
+    /// stream (with compass and magnetometer readings, which the calibrated
+    /// tables do not keep) and the base-station time of each of its
+    /// samples, s. `fuse` starts from here too. Pure computation, so it
+    /// runs on any core.
+    pub fn stream(
+        &self,
+        cal: &NodeCalibration,
+    ) -> anyhow::Result<(inkine_calib::NodeStream, Vec<f64>)> {
+        let (node, gesture, high) = (self.node, self.gesture, &self.high);
+        let mut records: Vec<TimedRecord> = Vec::with_capacity(
+            self.high.len() + self.low.len() + self.compass.len() + self.mag.len(),
+        );
+        let imu = |s: &RawImuSample| ImuRecord {
+            gyro: s.gyro_counts,
+            acc: s.acc_counts,
+            timestamp_ms: s.node_time_ms as u16,
+        };
+        let timed = |t: u64, record| TimedRecord {
+            node,
+            time_ms: t,
+            record,
+        };
+        records.extend(
+            self.high
+                .iter()
+                .map(|s| timed(s.sample.node_time_ms, Record::High(imu(&s.sample)))),
+        );
+        records.extend(
+            self.low
+                .iter()
+                .map(|s| timed(s.sample.node_time_ms, Record::Low(imu(&s.sample)))),
+        );
+        records.extend(self.compass.iter().map(|c| {
+            timed(
+                c.sample.node_time_ms,
+                Record::Compass(CompassRecord {
+                    heading_decideg: c.sample.heading_decideg,
+                    pitch_decideg: c.sample.pitch_decideg,
+                    roll_decideg: c.sample.roll_decideg,
+                    timestamp_ms: c.sample.node_time_ms as u16,
+                }),
+            )
+        }));
+        records.extend(self.mag.iter().map(|m| {
+            timed(
+                m.sample.node_time_ms,
+                Record::Meta(MetaRecord {
+                    timestamp_ms: m.sample.node_time_ms as u16,
+                    meta: Meta::Magnetometer {
+                        raw: m.sample.mag_counts,
+                    },
+                }),
+            )
+        }));
+        // stable: same-millisecond records keep the order high, low, compass, mag
+        records.sort_by_key(|r| r.time_ms);
+        let stream = assemble_node_stream(&records, cal, &StreamSettings::default())
+            .with_context(|| format!("gesture {gesture}, node {node}"))?;
+        // base time of each node ms, from the stored high-range samples
+        let base_of = |t: u64| -> f64 {
+            let i = high.partition_point(|h| h.sample.node_time_ms < t);
+            let (a, b) = match (i.checked_sub(1).and_then(|j| high.get(j)), high.get(i)) {
+                (_, Some(b)) if b.sample.node_time_ms == t => return b.base_time_s,
+                (Some(a), Some(b)) => (a, b),
+                (Some(a), None) => return a.base_time_s + (t - a.sample.node_time_ms) as f64 / 1e3,
+                (None, Some(b)) => return b.base_time_s - (b.sample.node_time_ms - t) as f64 / 1e3,
+                (None, None) => return t as f64 / 1e3,
+            };
+            let f = (t - a.sample.node_time_ms) as f64
+                / (b.sample.node_time_ms - a.sample.node_time_ms) as f64;
+            a.base_time_s + f * (b.base_time_s - a.base_time_s)
+        };
+        let times = stream.samples.iter().map(|s| base_of(s.time_ms)).collect();
+        Ok((stream, times))
+    }
+
+    /// The gesture through the calibration as the calibrated tables keep
+    /// it: (CALIB_GESTURE_DATA rows, CALIB_LOW_GESTURE_DATA rows).
+    pub fn calibrated(
+        &self,
+        cal: &NodeCalibration,
+    ) -> anyhow::Result<(Vec<CalibSample>, Vec<CalibSample>)> {
+        let (stream, times) = self.stream(cal)?;
+        let rows = stream
+            .samples
+            .iter()
+            .zip(&times)
+            .map(|(s, &base_time_s)| CalibSample {
+                base_time_s,
+                acc_m_s2: s.specific_force_m_s2.into(),
+                gyro_rad_s: s.angular_rate_rad_s.into(),
+                flags: flag_bits(&s.flags),
+            })
+            .collect();
+        let low_rows = self
+            .low
+            .iter()
+            .map(|s| {
+                let r = ImuRecord {
+                    gyro: s.sample.gyro_counts,
+                    acc: s.sample.acc_counts,
+                    timestamp_ms: s.sample.node_time_ms as u16,
+                };
+                let v = inkine_calib::imu_to_si(&cal.low_gyro, &cal.low_acc, &r);
+                CalibSample {
+                    base_time_s: s.base_time_s,
+                    acc_m_s2: v.specific_force_m_s2.into(),
+                    gyro_rad_s: v.angular_rate_rad_s.into(),
+                    flags: 0,
+                }
+            })
+            .collect();
+        Ok((rows, low_rows))
+    }
+}
+
 /// One node's gesture rebuilt through the calibration from its stored raw
-/// samples: the calibrated 1 kHz stream (with compass and magnetometer
-/// readings, which the calibrated tables do not keep) and the base-station
-/// time of each of its samples, s. `fuse` starts from here too.
+/// samples (see [`RawNode::stream`]).
 pub fn node_stream(
     store: &Store,
     gesture: GestureId,
     node: u8,
     cal: &NodeCalibration,
 ) -> anyhow::Result<(inkine_calib::NodeStream, Vec<f64>)> {
-    let high = store.raw_imu(gesture, node, ImuRange::High)?;
-    let low = store.raw_imu(gesture, node, ImuRange::Low)?;
-    let compass = store.raw_compass(gesture, node)?;
-    let mag = store.raw_mag(gesture, node)?;
-    let mut records: Vec<TimedRecord> = Vec::with_capacity(high.len() + low.len());
-    let imu = |s: &inkine_store::RawImuSample| ImuRecord {
-        gyro: s.gyro_counts,
-        acc: s.acc_counts,
-        timestamp_ms: s.node_time_ms as u16,
-    };
-    let timed = |t: u64, record| TimedRecord {
-        node,
-        time_ms: t,
-        record,
-    };
-    records.extend(
-        high.iter()
-            .map(|s| timed(s.sample.node_time_ms, Record::High(imu(&s.sample)))),
-    );
-    records.extend(
-        low.iter()
-            .map(|s| timed(s.sample.node_time_ms, Record::Low(imu(&s.sample)))),
-    );
-    records.extend(compass.iter().map(|(_, c)| {
-        timed(
-            c.sample.node_time_ms,
-            Record::Compass(CompassRecord {
-                heading_decideg: c.sample.heading_decideg,
-                pitch_decideg: c.sample.pitch_decideg,
-                roll_decideg: c.sample.roll_decideg,
-                timestamp_ms: c.sample.node_time_ms as u16,
-            }),
-        )
-    }));
-    records.extend(mag.iter().map(|m| {
-        timed(
-            m.sample.node_time_ms,
-            Record::Meta(MetaRecord {
-                timestamp_ms: m.sample.node_time_ms as u16,
-                meta: Meta::Magnetometer {
-                    raw: m.sample.mag_counts,
-                },
-            }),
-        )
-    }));
-    records.sort_by_key(|r| r.time_ms);
-    let stream = assemble_node_stream(&records, cal, &StreamSettings::default())
-        .with_context(|| format!("gesture {gesture}, node {node}"))?;
-    // base time of each node ms, from the stored high-range samples
-    let base_of = |t: u64| -> f64 {
-        let i = high.partition_point(|h| h.sample.node_time_ms < t);
-        let (a, b) = match (i.checked_sub(1).and_then(|j| high.get(j)), high.get(i)) {
-            (_, Some(b)) if b.sample.node_time_ms == t => return b.base_time_s,
-            (Some(a), Some(b)) => (a, b),
-            (Some(a), None) => return a.base_time_s + (t - a.sample.node_time_ms) as f64 / 1e3,
-            (None, Some(b)) => return b.base_time_s - (b.sample.node_time_ms - t) as f64 / 1e3,
-            (None, None) => return t as f64 / 1e3,
-        };
-        let f = (t - a.sample.node_time_ms) as f64
-            / (b.sample.node_time_ms - a.sample.node_time_ms) as f64;
-        a.base_time_s + f * (b.base_time_s - a.base_time_s)
-    };
-    let times = stream.samples.iter().map(|s| base_of(s.time_ms)).collect();
-    Ok((stream, times))
-}
-
-/// One node's gesture through the calibration: (stream rows, low rows).
-fn calibrate_gesture_node(
-    store: &Store,
-    gesture: GestureId,
-    node: u8,
-    cal: &NodeCalibration,
-) -> anyhow::Result<(Vec<CalibSample>, Vec<CalibSample>)> {
-    let (stream, times) = node_stream(store, gesture, node, cal)?;
-    let low = store.raw_imu(gesture, node, ImuRange::Low)?;
-    let imu = |s: &inkine_store::RawImuSample| ImuRecord {
-        gyro: s.gyro_counts,
-        acc: s.acc_counts,
-        timestamp_ms: s.node_time_ms as u16,
-    };
-    let rows = stream
-        .samples
-        .iter()
-        .zip(&times)
-        .map(|(s, &base_time_s)| CalibSample {
-            base_time_s,
-            acc_m_s2: s.specific_force_m_s2.into(),
-            gyro_rad_s: s.angular_rate_rad_s.into(),
-            flags: flag_bits(&s.flags),
-        })
-        .collect();
-    let low_rows = low
-        .iter()
-        .map(|s| {
-            let v = inkine_calib::imu_to_si(&cal.low_gyro, &cal.low_acc, &imu(&s.sample));
-            CalibSample {
-                base_time_s: s.base_time_s,
-                acc_m_s2: v.specific_force_m_s2.into(),
-                gyro_rad_s: v.angular_rate_rad_s.into(),
-                flags: 0,
-            }
-        })
-        .collect();
-    Ok((rows, low_rows))
+    RawNode::load(store, gesture, node)?.stream(cal)
 }
 
 /// What `calibrate` did for one node.
-#[derive(Debug, Serialize)]
-struct NodeResult {
-    node: u8,
-    gestures: u64,
-    stream_samples: u64,
-    low_samples: u64,
-    saturated_samples: u64,
+#[derive(Debug, Clone, Serialize)]
+pub struct NodeResult {
+    /// The node.
+    pub node: u8,
+    /// Gestures calibrated.
+    pub gestures: u64,
+    /// Rows of the 1 kHz stream written (CALIB_GESTURE_DATA).
+    pub stream_samples: u64,
+    /// Low-range rows written (CALIB_LOW_GESTURE_DATA).
+    pub low_samples: u64,
+    /// Stream samples with a saturated axis.
+    pub saturated_samples: u64,
 }
 
-/// `inkine calibrate --session ID`
-pub fn run(db: &std::path::Path, a: &CalibrateArgs) -> anyhow::Result<()> {
-    let mut store = open(db)?;
-    let session = SessionId(a.session);
+/// Gesture-nodes read, calibrated and written per round: the database
+/// reads and writes of a round are sequential, the calibration of its
+/// gesture-nodes runs on every core.
+const ROUND: usize = 32;
+
+/// Calibrates every gesture of `session` with its nodes' stored models,
+/// replacing earlier results; `progress` is told the gesture-nodes done
+/// out of the total. Every node must have a model before anything is
+/// written.
+pub fn calibrate_session(
+    store: &mut Store,
+    session: SessionId,
+    progress: &mut dyn FnMut(u64, u64),
+) -> anyhow::Result<Vec<NodeResult>> {
     let gestures = store.gestures(session)?;
-    let mut models = std::collections::BTreeMap::new();
+    let mut models = BTreeMap::new();
     for g in &gestures {
         for &n in &g.nodes {
             if models.contains_key(&n) {
@@ -238,29 +303,53 @@ pub fn run(db: &std::path::Path, a: &CalibrateArgs) -> anyhow::Result<()> {
             models.insert(n, model);
         }
     }
-    let total: u64 = gestures.iter().map(|g| g.nodes.len() as u64).sum();
-    let bar = progress(total, "calibrating");
-    let mut results: std::collections::BTreeMap<u8, NodeResult> = Default::default();
-    for g in &gestures {
-        for &n in &g.nodes {
-            let (rows, low) = calibrate_gesture_node(&store, g.id, n, &models[&n])?;
-            store.replace_calibrated(g.id, n, &rows, &low)?;
-            let r = results.entry(n).or_insert(NodeResult {
-                node: n,
+    let work: Vec<(GestureId, u8)> = gestures
+        .iter()
+        .flat_map(|g| g.nodes.iter().map(move |&n| (g.id, n)))
+        .collect();
+    let total = work.len() as u64;
+    let mut results: BTreeMap<u8, NodeResult> = BTreeMap::new();
+    let mut done = 0;
+    for round in work.chunks(ROUND) {
+        let raw = round
+            .iter()
+            .map(|&(g, n)| RawNode::load(store, g, n))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let calibrated = raw
+            .par_iter()
+            .map(|r| r.calibrated(&models[&r.node]))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        for (r, (rows, low)) in raw.iter().zip(calibrated) {
+            store.replace_calibrated(r.gesture, r.node, &rows, &low)?;
+            let e = results.entry(r.node).or_insert(NodeResult {
+                node: r.node,
                 gestures: 0,
                 stream_samples: 0,
                 low_samples: 0,
                 saturated_samples: 0,
             });
-            r.gestures += 1;
-            r.stream_samples += rows.len() as u64;
-            r.low_samples += low.len() as u64;
-            r.saturated_samples += rows.iter().filter(|s| s.flags & 0o444444 != 0).count() as u64;
-            bar.inc(1);
+            e.gestures += 1;
+            e.stream_samples += rows.len() as u64;
+            e.low_samples += low.len() as u64;
+            e.saturated_samples += rows.iter().filter(|s| s.flags & 0o444444 != 0).count() as u64;
         }
+        done += round.len() as u64;
+        progress(done, total);
     }
+    Ok(results.into_values().collect())
+}
+
+/// `inkine calibrate --session ID`
+pub fn run(db: &std::path::Path, a: &CalibrateArgs) -> anyhow::Result<()> {
+    let mut store = open(db)?;
+    let session = SessionId(a.session);
+    let bar = progress(0, "calibrating");
+    let results = calibrate_session(&mut store, session, &mut |done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    })?;
     bar.finish_and_clear();
-    let results: Vec<NodeResult> = results.into_values().collect();
+    let gestures = store.gestures(session)?;
     if a.json {
         return json(&results);
     }

@@ -10,7 +10,7 @@
 //! gestures runs on every core.
 
 use crate::args::{FuseArgs, FusionModeArg};
-use crate::calibrate::node_stream;
+use crate::calibrate::RawNode;
 use crate::output::{json, progress, table};
 use crate::people::open;
 use anyhow::{Context, anyhow};
@@ -23,14 +23,17 @@ use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
 use inkine_fusion::skeleton::{
     Anthropometrics, BodyTable, Handedness, JointKind, SegmentKind, SessionPlacement, Skeleton,
 };
-use inkine_fusion::stats::{Summary, pitch_metrics, segment_peaks};
+use inkine_fusion::stats::{
+    SegmentPeaks, Summary, pitch_metrics, segment_peaks, session_segment_metadata,
+};
 use inkine_store::{
     CalibTable, Gesture, GestureId, GestureStats, JointSample, Peak, PitchStats, SegmentPeakRow,
-    SessionId, SessionPitchSummary, Spread, Store,
+    SessionId, SessionPitchSummary, Spread, Store, physics::SessionSegmentSummary,
 };
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 const DT_S: f64 = 1e-3;
 const MPH_PER_M_S: f64 = 2.236_936_292_054_402;
@@ -50,8 +53,6 @@ struct Fused {
     joints: Vec<inkine_store::JointSeries>,
     stats: PitchStats,
     peaks: Vec<SegmentPeakRow>,
-    /// Segment poses for the exports (SEGMENT_POSE).
-    poses: Vec<inkine_store::SegmentPoseSeries>,
 }
 
 /// One fused gesture, for the summary.
@@ -141,16 +142,25 @@ fn skeleton_of(
     Ok((skeleton, anthro.handedness))
 }
 
-/// Loads one gesture's streams and builds its fusion input.
-fn prepare(
+/// One gesture as read from the database: its nodes' raw samples (in
+/// chain order), their models, and the session's skeleton.
+struct Loaded {
+    gesture: Gesture,
+    skeleton: Skeleton,
+    handedness: Handedness,
+    nodes: Vec<(SegmentKind, RawNode, Arc<NodeCalibration>)>,
+}
+
+/// Reads what fusing `gesture` needs; refuses a gesture some node of the
+/// chain has no calibrated samples in.
+fn load(
     store: &Store,
     gesture: &Gesture,
     session: &inkine_store::Session,
-    models: &mut BTreeMap<u8, NodeCalibration>,
-) -> anyhow::Result<Prepared> {
+    body: &(Skeleton, Handedness),
+    models: &mut BTreeMap<u8, Arc<NodeCalibration>>,
+) -> anyhow::Result<Loaded> {
     let placed = session.info.placement.nodes();
-    let (mut skeleton, handedness) = skeleton_of(store, session)?;
-    let mut streams = Vec::new();
     let mut nodes = Vec::new();
     for (kind, segment) in CHAIN {
         let node = placed
@@ -159,9 +169,7 @@ fn prepare(
             .map(|&(_, n)| n)
             .ok_or_else(|| anyhow!("the session places no node on the {segment}"))?;
         if !gesture.nodes.contains(&node)
-            || store
-                .calibrated(gesture.id, node, CalibTable::Stream)?
-                .is_empty()
+            || store.calibrated_count(gesture.id, node, CalibTable::Stream)? == 0
         {
             anyhow::bail!(
                 "no calibrated samples of node {node} ({segment}); run `inkine calibrate`"
@@ -173,16 +181,40 @@ fn prepare(
                 let m: NodeCalibration = store
                     .node_model(node)?
                     .ok_or_else(|| anyhow!("node {node} has no calibration"))?;
+                let m = Arc::new(m);
                 models.insert(node, m.clone());
                 m
             }
         };
-        let (stream, times) = node_stream(store, gesture.id, node, &model)?;
+        nodes.push((kind, RawNode::load(store, gesture.id, node)?, model));
+    }
+    Ok(Loaded {
+        gesture: gesture.clone(),
+        skeleton: body.0.clone(),
+        handedness: body.1,
+        nodes,
+    })
+}
+
+/// Builds a loaded gesture's fusion input: calibrated streams, smoothed
+/// orientations, all on one 1 kHz base-station grid. Pure computation.
+fn prepare(loaded: Loaded) -> anyhow::Result<Prepared> {
+    let Loaded {
+        gesture,
+        mut skeleton,
+        handedness,
+        nodes: raw,
+    } = loaded;
+    let mut streams = Vec::new();
+    let mut nodes = Vec::new();
+    for (kind, raw, model) in &raw {
+        let node = raw.node;
+        let (stream, times) = raw.stream(model)?;
         if stream.samples.len() < 100 {
             anyhow::bail!("node {node}: only {} samples", stream.samples.len());
         }
         let i = skeleton
-            .index_of(kind)
+            .index_of(*kind)
             .ok_or_else(|| anyhow!("skeleton without {}", kind.name()))?;
         // The nodes' axes as worn are the segment's ISB axes (X anterior,
         // Y proximal, Z right), then the node's measured mounting.
@@ -192,6 +224,7 @@ fn prepare(
         streams.push((stream, times));
         nodes.push(node);
     }
+    drop(raw);
     // one grid on base-station time, where every node has samples
     let t0 = streams
         .iter()
@@ -239,7 +272,7 @@ fn prepare(
     corrections.sort_unstable();
     corrections.dedup();
     Ok(Prepared {
-        gesture: gesture.clone(),
+        gesture,
         skeleton,
         handedness,
         input: GestureInput {
@@ -343,7 +376,6 @@ fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fused> {
         })
         .collect();
     Ok(Fused {
-        poses: crate::export::poses::segment_poses(&p.skeleton, &out, &p.grid_base_s, n),
         joints,
         stats,
         peaks,
@@ -372,78 +404,167 @@ pub fn summarise(stats: &[GestureStats]) -> SessionPitchSummary {
     }
 }
 
+/// Gestures read, fused and written per round: the database reads and
+/// writes of a round are sequential, the fusion of its gestures runs on
+/// every core, and a day's raw samples never sit in memory at once.
+const ROUND: usize = 16;
+
+/// The session's per-segment summary (SESSION_SEGMENT_METADATA) of the
+/// per-node peaks stored for its fused gestures.
+fn segment_summary(
+    store: &Store,
+    session: &inkine_store::Session,
+) -> anyhow::Result<Vec<SessionSegmentSummary>> {
+    let kind_of = |name: &str| {
+        let segment: inkine_store::Segment = name.parse().ok()?;
+        CHAIN.iter().find(|(_, s)| *s == segment).copied()
+    };
+    let gestures: Vec<Vec<SegmentPeaks>> = store
+        .segment_peaks(session.id)?
+        .into_iter()
+        .map(|g| {
+            g.peaks
+                .iter()
+                .filter_map(|p| {
+                    let (kind, _) = kind_of(&p.segment)?;
+                    Some(SegmentPeaks {
+                        segment: kind,
+                        peak_acceleration_index: p.peak_acc.index as usize,
+                        peak_acceleration_m_s2: p.peak_acc.value,
+                        peak_angular_velocity_index: p.peak_omega.index as usize,
+                        peak_angular_velocity_rad_s: p.peak_omega.value,
+                        peak_speed_mph: p.peak_speed_m_s * MPH_PER_M_S,
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    let placed = session.info.placement.nodes();
+    Ok(session_segment_metadata(&gestures)
+        .into_iter()
+        .filter_map(|m| {
+            let (_, segment) = CHAIN.iter().find(|(k, _)| *k == m.segment).copied()?;
+            let mph = |x: Option<Summary>| {
+                spread(x).map(|s| Spread {
+                    mean: s.mean / MPH_PER_M_S,
+                    sd: s.sd / MPH_PER_M_S,
+                    min: s.min / MPH_PER_M_S,
+                    max: s.max / MPH_PER_M_S,
+                })
+            };
+            Some(SessionSegmentSummary {
+                segment,
+                node: placed.iter().find(|(s, _)| *s == segment).map(|&(_, n)| n),
+                peak_speed_m_s: mph(m.speed_mph),
+                peak_acc_m_s2: spread(m.acceleration_m_s2),
+                peak_omega_rad_s: spread(m.angular_velocity_rad_s),
+            })
+        })
+        .collect())
+}
+
 /// Fuses every fusable gesture (of `session`, or of every session) and
-/// stores the results; the sessions' summaries are rebuilt from what is
-/// stored. Skipped gestures are reported on stderr, one line each.
-pub fn fuse_all(
+/// stores the results; the sessions' summaries (SESSION_METADATA and
+/// SESSION_SEGMENT_METADATA) are rebuilt from what is stored. Skipped
+/// gestures are in the output; `progress` is told the gestures done out of
+/// the total.
+pub fn fuse_gestures(
     store: &mut Store,
     session: Option<SessionId>,
     mode: FusionModeArg,
+    progress: &mut dyn FnMut(u64, u64),
 ) -> anyhow::Result<FuseOutput> {
     let sessions = match session {
         Some(id) => vec![store.session(id)?],
         None => store.sessions(None)?,
     };
     let mut models = BTreeMap::new();
-    let mut prepared = Vec::new();
     let mut skipped = Vec::new();
-    let total: u64 = sessions
-        .iter()
-        .map(|s| store.gestures(s.id).map(|g| g.len() as u64))
-        .sum::<inkine_store::Result<u64>>()?;
-    let bar = progress(total, "fusing");
+    let mut fused = Vec::new();
+    let mut work = Vec::new();
     for s in &sessions {
-        for g in store.gestures(s.id)? {
-            match prepare(store, &g, s, &mut models) {
-                Ok(p) => prepared.push(p),
+        let gestures = store.gestures(s.id)?;
+        match skeleton_of(store, s) {
+            Ok(body) => {
+                let body = Arc::new(body);
+                work.extend(gestures.into_iter().map(|g| (s, body.clone(), g)));
+            }
+            Err(e) => skipped.extend(gestures.into_iter().map(|g| Skipped {
+                gesture: g.id,
+                reason: format!("{e:#}"),
+            })),
+        }
+    }
+    let total = work.len() as u64;
+    let mut done = 0;
+    for round in work.chunks(ROUND) {
+        let mut loaded = Vec::new();
+        for (s, body, g) in round {
+            match load(store, g, s, body, &mut models) {
+                Ok(l) => loaded.push(l),
                 Err(e) => skipped.push(Skipped {
                     gesture: g.id,
                     reason: format!("{e:#}"),
                 }),
             }
         }
-    }
-    let results: Vec<(usize, anyhow::Result<Fused>)> = prepared
-        .par_iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let r = fuse_one(p, mode);
-            bar.inc(1);
-            (i, r)
-        })
-        .collect();
-    bar.finish_and_clear();
-    let mut fused = Vec::new();
-    for (i, r) in results {
-        let p = &prepared[i];
-        match r {
-            Ok(f) => {
-                store.replace_physics(p.gesture.id, &f.joints, &f.stats, &f.peaks)?;
-                store.replace_poses(p.gesture.id, &f.poses)?;
-                fused.push(FusedGesture {
-                    gesture: p.gesture.id,
-                    session: p.gesture.session,
-                    number: p.gesture.number,
-                    stats: f.stats,
-                });
+        let results: Vec<(Gesture, anyhow::Result<Fused>)> = loaded
+            .into_par_iter()
+            .map(|l| {
+                let gesture = l.gesture.clone();
+                let r = prepare(l).and_then(|p| fuse_one(&p, mode));
+                (gesture, r)
+            })
+            .collect();
+        for (g, r) in results {
+            match r {
+                Ok(f) => {
+                    store.replace_physics(g.id, &f.joints, &f.stats, &f.peaks)?;
+                    fused.push(FusedGesture {
+                        gesture: g.id,
+                        session: g.session,
+                        number: g.number,
+                        stats: f.stats,
+                    });
+                }
+                Err(e) => skipped.push(Skipped {
+                    gesture: g.id,
+                    reason: format!("{e:#}"),
+                }),
             }
-            Err(e) => skipped.push(Skipped {
-                gesture: p.gesture.id,
-                reason: format!("{e:#}"),
-            }),
         }
+        done += round.len() as u64;
+        progress(done, total);
     }
     for s in &sessions {
         let stats = store.pitch_stats(s.id)?;
         if !stats.is_empty() {
             store.replace_session_summary(s.id, &summarise(&stats))?;
+            let segments = segment_summary(store, s)?;
+            store.replace_session_segment_summary(s.id, &segments)?;
         }
     }
     skipped.sort_by_key(|s| s.gesture.0);
-    for s in &skipped {
+    Ok(FuseOutput { fused, skipped })
+}
+
+/// [`fuse_gestures`] with a progress bar on a terminal; skipped gestures
+/// are reported on stderr, one line each.
+pub fn fuse_all(
+    store: &mut Store,
+    session: Option<SessionId>,
+    mode: FusionModeArg,
+) -> anyhow::Result<FuseOutput> {
+    let bar = progress(0, "fusing");
+    let out = fuse_gestures(store, session, mode, &mut |done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    })?;
+    bar.finish_and_clear();
+    for s in &out.skipped {
         eprintln!("inkine: gesture {} skipped: {}", s.gesture, s.reason);
     }
-    Ok(FuseOutput { fused, skipped })
+    Ok(out)
 }
 
 /// The per-gesture joint-load table.

@@ -5,46 +5,85 @@ use crate::args::ImportArgs;
 use crate::output::{json, progress};
 use crate::people::open;
 use anyhow::Context;
-use inkine_store::{FramingParams, ImportOutcome, SessionId, prepare_log};
+use inkine_store::{
+    FramingParams, GestureType, ImportOutcome, PreparedLog, SessionId, Store, prepare_log,
+};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::path::PathBuf;
 
 /// One file's result, for `--json`.
-#[derive(Debug, Serialize)]
-struct FileResult {
-    file: String,
-    already_imported: bool,
-    import_id: i64,
-    gestures_framed: u64,
-    gestures_new: u64,
-    samples_stored: u64,
-    samples_outside_gestures: u64,
-    blocks_lost: u64,
+#[derive(Debug, Clone, Serialize)]
+pub struct FileResult {
+    /// The file as given.
+    pub file: String,
+    /// Whether a file with the same bytes was imported before (nothing added).
+    pub already_imported: bool,
+    /// The import's id (the earlier one, if already imported).
+    pub import_id: i64,
+    /// Gestures framed in the file.
+    pub gestures_framed: u64,
+    /// Of them, gestures new to the session.
+    pub gestures_new: u64,
+    /// Sample rows written.
+    pub samples_stored: u64,
+    /// Samples outside every gesture (counted, not stored).
+    pub samples_outside_gestures: u64,
+    /// Blocks whose records were lost (damaged, blank within the log, duplicate).
+    pub blocks_lost: u64,
+    /// The damaged regions, one line each (`byte OFFSET: PROBLEM`), when
+    /// blocks were lost.
+    pub damage: Vec<String>,
 }
 
-/// `inkine import --session ID FILES...`
-pub fn run(db: &std::path::Path, a: &ImportArgs) -> anyhow::Result<()> {
-    let params = FramingParams {
-        pre_roll_s: a.pre_roll_s,
-        max_len_s: a.max_len_s,
-    };
-    let ok = params.pre_roll_s.is_finite()
-        && params.pre_roll_s >= 0.0
-        && params.max_len_s.is_finite()
-        && params.max_len_s > 0.0;
+/// The framing window the arguments ask for, checked.
+pub fn framing_params(pre_roll_s: f64, max_len_s: f64) -> anyhow::Result<FramingParams> {
+    let ok =
+        pre_roll_s.is_finite() && pre_roll_s >= 0.0 && max_len_s.is_finite() && max_len_s > 0.0;
     if !ok {
         anyhow::bail!("--pre-roll-s must be ≥ 0 and --max-len-s > 0");
     }
-    let mut store = open(db)?;
-    let session = SessionId(a.session);
+    Ok(FramingParams {
+        pre_roll_s,
+        max_len_s,
+    })
+}
+
+/// The damaged regions of a log that lost records, one line each.
+fn damage(log: &PreparedLog) -> Vec<String> {
+    log.account
+        .issues
+        .iter()
+        .filter(|i| !i.records_kept())
+        .map(|i| {
+            format!(
+                "bytes {}..{}: {}",
+                i.offset,
+                i.offset + i.len,
+                i.problem.name()
+            )
+        })
+        .collect()
+}
+
+/// Imports `files` into `session`: every file is decoded and framed on
+/// every core first (a file that cannot be read, or holds no valid block,
+/// stops the import before anything is written), then each is written in
+/// its own transaction. `progress` is told the sample rows written so far
+/// out of the total.
+pub fn import_files(
+    store: &mut Store,
+    session: SessionId,
+    files: &[PathBuf],
+    params: &FramingParams,
+    gesture_type: GestureType,
+    progress: &mut dyn FnMut(u64, u64),
+) -> anyhow::Result<Vec<FileResult>> {
     store.session(session)?;
-    // Decode everything first: a bad file stops the import before anything
-    // is written.
-    let prepared = a
-        .files
+    let prepared = files
         .par_iter()
         .map(|path| {
-            let log = prepare_log(path, &params)?;
+            let log = prepare_log(path, params)?;
             if log.account.blocks_read == 0 {
                 anyhow::bail!(
                     "{}: not an inkine log: no valid block in {} bytes",
@@ -56,17 +95,16 @@ pub fn run(db: &std::path::Path, a: &ImportArgs) -> anyhow::Result<()> {
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let total: u64 = prepared.iter().map(|p| p.rows()).sum();
-    let bar = progress(total, "importing");
     let mut results = Vec::new();
     let mut done_before = 0;
     for log in &prepared {
         let outcome = store
-            .commit_log(session, log, a.gesture_type, &mut |n| {
-                bar.set_position(done_before + n)
+            .commit_log(session, log, gesture_type, &mut |n| {
+                progress(done_before + n, total)
             })
             .with_context(|| log.file_name.clone())?;
         done_before += log.rows();
-        bar.set_position(done_before);
+        progress(done_before, total);
         results.push(match outcome {
             ImportOutcome::Imported(s) => FileResult {
                 file: log.file_name.clone(),
@@ -77,6 +115,7 @@ pub fn run(db: &std::path::Path, a: &ImportArgs) -> anyhow::Result<()> {
                 samples_stored: s.samples_stored,
                 samples_outside_gestures: log.samples_outside_gestures,
                 blocks_lost: log.account.blocks_lost(),
+                damage: damage(log),
             },
             ImportOutcome::AlreadyImported(r) => FileResult {
                 file: log.file_name.clone(),
@@ -87,9 +126,32 @@ pub fn run(db: &std::path::Path, a: &ImportArgs) -> anyhow::Result<()> {
                 samples_stored: 0,
                 samples_outside_gestures: 0,
                 blocks_lost: 0,
+                damage: Vec::new(),
             },
         });
     }
+    Ok(results)
+}
+
+/// Damaged regions listed per file before the rest are only counted.
+const MAX_DAMAGE_LINES: usize = 5;
+
+/// `inkine import --session ID FILES...`
+pub fn run(db: &std::path::Path, a: &ImportArgs) -> anyhow::Result<()> {
+    let params = framing_params(a.pre_roll_s, a.max_len_s)?;
+    let mut store = open(db)?;
+    let bar = progress(0, "importing");
+    let results = import_files(
+        &mut store,
+        SessionId(a.session),
+        &a.files,
+        &params,
+        a.gesture_type,
+        &mut |done, total| {
+            bar.set_length(total);
+            bar.set_position(done);
+        },
+    )?;
     bar.finish_and_clear();
     if a.json {
         return json(&results);
@@ -111,6 +173,17 @@ pub fn run(db: &std::path::Path, a: &ImportArgs) -> anyhow::Result<()> {
                 r.samples_outside_gestures,
                 r.blocks_lost
             );
+            // the damage, where it is: kept short for a badly damaged card
+            for d in r.damage.iter().take(MAX_DAMAGE_LINES) {
+                println!("  {}: lost {d}", r.file);
+            }
+            if r.damage.len() > MAX_DAMAGE_LINES {
+                println!(
+                    "  {}: ... and {} more damaged regions (see `inkine log inspect --issues`)",
+                    r.file,
+                    r.damage.len() - MAX_DAMAGE_LINES
+                );
+            }
         }
     }
     Ok(())

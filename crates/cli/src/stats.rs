@@ -5,6 +5,7 @@ use crate::args::StatsArgs;
 use crate::fuse::print_table;
 use crate::output::{json, table};
 use crate::people::open;
+use inkine_store::physics::SessionSegmentSummary;
 use inkine_store::{GestureStats, SessionId, SessionPitchSummary, Spread, Store};
 use serde::Serialize;
 
@@ -17,6 +18,8 @@ pub struct SessionStats {
     pub gestures: Vec<GestureStats>,
     /// Its summary, once fused.
     pub summary: Option<SessionPitchSummary>,
+    /// Its per-segment peaks over the fused gestures (SESSION_SEGMENT_METADATA).
+    pub segments: Vec<SessionSegmentSummary>,
 }
 
 /// The stored statistics of `session`, or of every session.
@@ -31,6 +34,7 @@ pub fn collect(store: &Store, session: Option<SessionId>) -> anyhow::Result<Vec<
                 session: id,
                 gestures: store.pitch_stats(id)?,
                 summary: store.session_summary(id)?,
+                segments: store.session_segment_summary(id)?,
             })
         })
         .collect()
@@ -78,7 +82,49 @@ pub fn print(stats: &[SessionStats]) {
         })
         .collect();
         table(&["", "mean", "sd", "min", "max"], &rows);
+        print_segments(&s.segments);
     }
+}
+
+/// The per-segment peaks of a session: mean ± sd (min..max) of each
+/// gesture's peak speed, specific force and angular rate.
+fn print_segments(segments: &[SessionSegmentSummary]) {
+    if segments.is_empty() {
+        return;
+    }
+    println!();
+    let cell = |x: Option<Spread>, k: f64, digits: usize| match x {
+        Some(x) => format!(
+            "{:.digits$} ± {:.digits$} ({:.digits$}..{:.digits$})",
+            x.mean * k,
+            x.sd * k,
+            x.min * k,
+            x.max * k
+        ),
+        None => "-".to_string(),
+    };
+    let rows: Vec<Vec<String>> = segments
+        .iter()
+        .map(|s| {
+            vec![
+                s.segment.to_string(),
+                crate::output::opt(s.node),
+                cell(s.peak_speed_m_s, 1.0, 1),
+                cell(s.peak_acc_m_s2, 1.0, 0),
+                cell(s.peak_omega_rad_s, 1f64.to_degrees(), 0),
+            ]
+        })
+        .collect();
+    table(
+        &[
+            "segment",
+            "node",
+            "peak speed, m/s",
+            "peak acc, m/s²",
+            "peak ω, deg/s",
+        ],
+        &rows,
+    );
 }
 
 /// `inkine stats`

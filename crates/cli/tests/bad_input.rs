@@ -1,0 +1,245 @@
+//! Bad input, end to end through the real binary: every case is refused
+//! (or, for a damaged card, imported as far as it decodes) with one line
+//! saying what and where, a non-zero exit where nothing could be done, and
+//! the database's row counts exactly as before.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+
+/// Runs a failing command and checks the database did not change.
+fn refused(db: &Path, args: &[&str], what: &[&str]) {
+    let before = counts(db);
+    let e = fails(db, args);
+    for w in what {
+        assert!(e.contains(w), "inkine {args:?}: {e:?} does not say {w:?}");
+    }
+    assert_eq!(counts(db), before, "inkine {args:?} changed the database");
+}
+
+#[test]
+fn missing_files_and_unknown_ids_change_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let (db, session) = setup(dir.path());
+    let good = dir.path().join("hand.img");
+    std::fs::write(&good, session_recording(1, 2).image()).unwrap();
+    let good = good.to_str().unwrap();
+    ok(&db, &["import", "--session", &session, good]);
+    let gesture =
+        json(&db, &["session", "show", &session, "--json"])["gestures"][0]["id"].to_string();
+
+    // a missing file, alone or beside a good one
+    let missing = dir.path().join("nope.img");
+    let missing = missing.to_str().unwrap();
+    refused(
+        &db,
+        &["import", "--session", &session, missing],
+        &["nope.img"],
+    );
+    let other = dir.path().join("forearm.img");
+    std::fs::write(&other, session_recording(2, 2).image()).unwrap();
+    refused(
+        &db,
+        &[
+            "import",
+            "--session",
+            &session,
+            other.to_str().unwrap(),
+            missing,
+        ],
+        &["nope.img"],
+    );
+
+    // unknown player, session, gesture, node
+    refused(
+        &db,
+        &[
+            "session",
+            "add",
+            "--player",
+            "99",
+            "--date",
+            "2026-12-14",
+            "--name",
+            "x",
+        ],
+        &["no player with id 99"],
+    );
+    for args in [
+        vec!["import", "--session", "42", good],
+        vec!["calibrate", "--session", "42"],
+        vec!["fuse", "--session", "42"],
+        vec!["stats", "--session", "42"],
+        vec!["session", "show", "42"],
+    ] {
+        refused(&db, &args, &["no session with id 42"]);
+    }
+    refused(
+        &db,
+        &["export", "--gesture", "999"],
+        &["no gesture with id 999"],
+    );
+    refused(
+        &db,
+        &["export", "--gesture", &gesture, "--node", "7"],
+        &["node 7"],
+    );
+}
+
+#[test]
+fn impossible_bodies_and_placements_change_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let (db, _) = setup(dir.path());
+    let player = |extra: &[&str]| {
+        let mut args = vec!["player", "add", "--first", "Bad", "--last", "Body"];
+        args.extend_from_slice(extra);
+        args.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    for (args, what) in [
+        (
+            player(&["--height-m", "3.4", "--mass-kg", "90"]),
+            "height_m",
+        ),
+        (player(&["--height-m", "1.8", "--mass-kg=-3"]), "mass_kg"),
+        (
+            player(&["--height-m", "NaN", "--mass-kg", "80"]),
+            "height_m",
+        ),
+        (
+            player(&[
+                "--height-m",
+                "1.8",
+                "--mass-kg",
+                "80",
+                "--forearm-m",
+                "0.9",
+                "--upper-arm-m",
+                "0.3",
+                "--sternum-shoulder-m",
+                "0.2",
+            ]),
+            "forearm_length_m",
+        ),
+        (
+            player(&[
+                "--height-m",
+                "1.8",
+                "--mass-kg",
+                "80",
+                "--forearm-m",
+                "0.27",
+                "--upper-arm-m",
+                "0.01",
+                "--sternum-shoulder-m",
+                "0.2",
+            ]),
+            "upper_arm_length_m",
+        ),
+        (
+            vec![
+                "session",
+                "add",
+                "--player",
+                "1",
+                "--date",
+                "2026-12-14",
+                "--name",
+                "x",
+                "--hand-node",
+                "1",
+                "--dist-wrist-m",
+                "7",
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "dist_wrist_to_node_m",
+        ),
+    ] {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        refused(&db, &args, &[what]);
+    }
+}
+
+#[test]
+fn damaged_cards_keep_what_decodes_and_say_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let (db, session) = setup(dir.path());
+
+    // no valid block at all: one line, nothing written
+    let junk = dir.path().join("junk.img");
+    std::fs::write(
+        &junk,
+        (0..40_000u32)
+            .map(|i| (i * 7919 % 251) as u8)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
+    refused(
+        &db,
+        &["import", "--session", &session, junk.to_str().unwrap()],
+        &["junk.img", "not an inkine log"],
+    );
+
+    // a card with two damaged blocks inside the gestures: the rest imports,
+    // the damage is reported with its byte range
+    let rec = session_recording(1, 2);
+    let mut image = rec.image();
+    let block = inkine_protocol::BLOCK_LEN;
+    let hit = [60 * block + 100, 100 * block + 300];
+    for &at in &hit {
+        image[at] ^= 0x5A;
+    }
+    let card = dir.path().join("scratched.img");
+    std::fs::write(&card, &image).unwrap();
+    let out = ok(
+        &db,
+        &["import", "--session", &session, card.to_str().unwrap()],
+    );
+    assert!(out.contains("2 blocks lost"), "{out}");
+    for &at in &hit {
+        let start = at / block * block;
+        let line = format!("lost bytes {start}..{}: bad CRC", start + block);
+        assert!(out.contains(&line), "{out} lacks {line}");
+    }
+    let (high, low, compass) = rec.expected_framed();
+    let stored = count(&db, "RAW_GESTURE_DATA")
+        + count(&db, "RAW_LOW_GESTURE_DATA")
+        + count(&db, "RAW_COMPASS_GESTURE_DATA");
+    assert!(
+        stored < high + low + compass && stored > (high + low + compass) * 9 / 10,
+        "{stored} of {} samples kept",
+        high + low + compass
+    );
+    let imports = json(&db, &["session", "show", &session, "--json"])["imports"].clone();
+    assert_eq!(imports[0]["blocks_lost"], 2, "{imports}");
+
+    // the same card again adds nothing
+    let before = counts(&db);
+    let again = ok(
+        &db,
+        &["import", "--session", &session, card.to_str().unwrap()],
+    );
+    assert!(again.contains("already imported"), "{again}");
+    assert_eq!(again.trim_end().lines().count(), 1, "{again}");
+    assert_eq!(counts(&db), before);
+}
+
+#[test]
+fn a_csv_without_a_column_is_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let (db, _) = setup(dir.path());
+    let csv = dir.path().join("imu.csv");
+    std::fs::write(&csv, "t,gx,gy,gz,ax,az\n0,0,0,0,0,9.8\n0.01,0,0,0,0,9.8\n").unwrap();
+    refused(
+        &db,
+        &["orient", csv.to_str().unwrap()],
+        &["imu.csv", "accelerometer"],
+    );
+    refused(
+        &db,
+        &["orient", csv.to_str().unwrap(), "--acc-cols", "ax,ay,az"],
+        &["imu.csv", "no column \"ay\""],
+    );
+}
