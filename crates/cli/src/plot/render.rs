@@ -256,7 +256,17 @@ mod tests {
         let f = figure(3);
         write(&f, &path, size(&f, 800, 300)).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
-        assert_eq!(svg.matches("<polyline").count(), 3);
+        // axes and ticks are short polylines too; a series has every sample
+        let long = svg
+            .split("<polyline")
+            .skip(1)
+            .filter(|p| {
+                p.split("points=\"")
+                    .nth(1)
+                    .is_some_and(|q| q.split(' ').count() > 100)
+            })
+            .count();
+        assert_eq!(long, 3);
         assert!(svg.contains("Test figure") && svg.contains("force, N"));
     }
 
