@@ -54,7 +54,12 @@ pub enum Command {
     /// Writes into a folder what a real session leaves: one SD log image
     /// per node (node1-hand.img ... node5-waist.img), with the base
     /// station's gesture markers, beacons and the thesis' sensor errors;
-    /// the scenario as JSON; and the exact ground truth of every gesture at
+    /// per node its bench calibration (static poses, turntable, drill:
+    /// nodeN-rig-*.img with the step sheets nodeN-rig-*.json that `node
+    /// calibrate --rig` reads), its standing alignment pose
+    /// (nodeN-align.img, for `session align`) and its true calibration
+    /// (nodeN-calibration.json, for `node calibrate --model`); the scenario
+    /// as JSON; and the exact ground truth of every gesture at
     /// 1 kHz as CSV (segment orientations, joint angles, forces, moments).
     Sim(SimArgs),
     /// Calibrate a session's gestures: raw counts to SI units.
@@ -112,10 +117,11 @@ pub enum Command {
     /// The whole pipeline on a simulated session, with no arguments.
     ///
     /// Simulates a 90 kg, 1.85 m right-handed pitcher throwing a few
-    /// pitches, writes the cards and the nodes' calibration models into
-    /// --out (default `inkine-demo/`), then into the database inside it
-    /// (`inkine.db`; --db is ignored): init, player, nodes, session, import,
-    /// calibrate, fuse; prints the per-pitch joint-load summary and writes
+    /// pitches, writes the cards and the nodes' calibration-rig and
+    /// alignment-pose recordings into --out (default `inkine-demo/`), then
+    /// into the database inside it (`inkine.db`; --db is ignored): init,
+    /// player, nodes calibrated from their rig recordings, session, node
+    /// alignment, import, calibrate, fuse; prints the per-pitch joint-load summary and writes
     /// each pitch's joint loads as CSV (`pitch-N-joints.csv`) and the first
     /// pitch's figures (`pitch-N-forces.png`, `-torques.png`, `-hand-calib.png`).
     Demo(DemoArgs),
@@ -346,6 +352,31 @@ pub enum SessionCommand {
     List(SessionList),
     /// Show a session: placement, imported files and gestures.
     Show(ShowArgs),
+    /// Measure how each node sits on its segment from the alignment pose.
+    ///
+    /// The athlete stands still for a few seconds, facing world +z
+    /// (magnetic north unless the session has a heading offset), arms
+    /// hanging flat against the sides, palms against the thighs: every
+    /// segment in its neutral orientation. Each image's nodes (placed in the
+    /// session and already calibrated with `node calibrate`) are calibrated,
+    /// their tilt taken from the low-range accelerometer and their heading
+    /// from the compass (thesis 5.4.1), and the rotation from node to
+    /// segment stored as the node's measured mounting, which `fuse` uses.
+    /// The first 0.5 s of each image is left out (the node settling).
+    Align(SessionAlign),
+}
+
+/// `inkine session align`
+#[derive(Debug, Args)]
+pub struct SessionAlign {
+    /// The session.
+    pub session: i64,
+    /// SD images of the alignment pose (one per node card).
+    #[arg(long, num_args = 1.., required = true)]
+    pub pose: Vec<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `inkine session list`
@@ -422,13 +453,37 @@ pub enum NodeCommand {
     Add(NodeAdd),
     /// List nodes and whether they are calibrated.
     List(JsonFlag),
-    /// Store a node's calibration model (NODE_DATA, NODE_OFFSET_DATA).
+    /// Fit a node's calibration from rig recordings, or store a known model
+    /// (NODE_DATA, NODE_OFFSET_DATA).
     ///
-    /// The model is an inkine-calib `NodeCalibration` as JSON: per sensor
-    /// (high/low accelerometer and gyroscope) and axis the slope in counts
-    /// per SI unit, the offset in counts and its sigma, the magnetometer
-    /// scale and offset, and the node-to-segment mounting. `inkine sim`
-    /// writes one per simulated node.
+    /// `--rig SHEET.json...`: the node's SD images of a calibration session,
+    /// each with the operator's step sheet (JSON), which names its image
+    /// (relative to the sheet) and lists the steps: the window in node time
+    /// (ms, as `log inspect` shows it) and what the rig did:
+    ///
+    ///   {"node": 3, "image": "node3-rig-static.img", "steps": [
+    ///     {"window_ms": [50, 2995], "procedure": "static", "axis": "x", "g": 1.0},
+    ///     {"window_ms": [3050, 5995], "procedure": "turntable", "axis": "z",
+    ///      "tachometer_rpm": 133.7, "stripes": 4},
+    ///     {"window_ms": [6050, 8995], "procedure": "drill", "axis": "-y",
+    ///      "radial_axis": "z", "tachometer_rpm": 1666.7, "radius_m": 0.032}]}
+    ///
+    /// Static poses (`g` +1 axis up, 0 horizontal, −1 down) fit the
+    /// low-range accelerometer; turntable runs (tachometer over `stripes`,
+    /// negative rpm or a negated axis for the other sense) the low-range
+    /// gyroscope; drill runs the high-range gyroscope (`axis`) and
+    /// accelerometer (`radial_axis`, pointing outward, `radius_m` from the
+    /// spin axis). Every sensor axis needs its steps (three poses, three
+    /// turntable runs, four drill runs); 0 g and 0 rpm steps give the
+    /// offsets' sigma. The fitted slopes and offsets are printed and
+    /// stored; the node's measured mounting (`session align`) is kept.
+    /// `inkine sim` writes the sheets as nodeN-rig-*.json.
+    ///
+    /// `--model FILE.json`: an inkine-calib `NodeCalibration` as JSON: per
+    /// sensor (high/low accelerometer and gyroscope) and axis the slope in
+    /// counts per SI unit, the offset in counts and its sigma, the
+    /// magnetometer scale and offset, and the node-to-segment mounting.
+    /// `inkine sim` writes each simulated node's true one.
     Calibrate(NodeCalibrateArgs),
 }
 
@@ -437,12 +492,18 @@ pub enum NodeCommand {
 pub struct NodeCalibrateArgs {
     /// The node id.
     pub id: u8,
-    /// The calibration model (JSON).
+    /// Rig step sheets (JSON), each naming its SD image: fit the model.
+    #[arg(long, num_args = 1.., required_unless_present = "model", conflicts_with = "model")]
+    pub rig: Vec<PathBuf>,
+    /// A known calibration model (JSON) to store as it is.
     #[arg(long)]
-    pub model: PathBuf,
+    pub model: Option<PathBuf>,
     /// Store it for this hardware revision instead of the model's.
     #[arg(long)]
     pub hw_rev: Option<u32>,
+    /// Print the fit as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `inkine calibrate`
@@ -544,6 +605,9 @@ pub struct SimArgs {
     /// Skip the ground-truth CSV files.
     #[arg(long)]
     pub no_truth: bool,
+    /// Skip the nodes' calibration-rig and alignment-pose recordings.
+    #[arg(long)]
+    pub no_rig: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,

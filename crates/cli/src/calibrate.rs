@@ -1,6 +1,9 @@
 //! `inkine node calibrate` and `inkine calibrate`: storing a node's
-//! calibration model, and turning a session's raw gesture samples into
-//! calibrated SI samples with it.
+//! calibration model (known, or fitted from rig recordings in [`rig`],
+//! which also holds `session align`), and turning a session's raw gesture
+//! samples into calibrated SI samples with it.
+
+pub mod rig;
 
 use crate::args::{CalibrateArgs, NodeCalibrateArgs};
 use crate::output::{json, progress};
@@ -58,10 +61,13 @@ pub fn store_model(store: &mut Store, cal: &NodeCalibration) -> anyhow::Result<(
     Ok(())
 }
 
-/// `inkine node calibrate ID --model FILE`
+/// `inkine node calibrate ID --model FILE` (or `--rig SHEET...`)
 pub fn node(db: &std::path::Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
-    let name = a.model.display().to_string();
-    let text = std::fs::read_to_string(&a.model).with_context(|| name.clone())?;
+    let Some(model) = &a.model else {
+        return rig::node(db, a);
+    };
+    let name = model.display().to_string();
+    let text = std::fs::read_to_string(model).with_context(|| name.clone())?;
     let mut cal: NodeCalibration =
         serde_json::from_str(&text).with_context(|| format!("{name}: not a node calibration"))?;
     if cal.node != a.id {
@@ -76,6 +82,9 @@ pub fn node(db: &std::path::Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
     }
     let mut store = open(db)?;
     store_model(&mut store, &cal)?;
+    if a.json {
+        return json(&cal);
+    }
     println!("node {}: calibration stored", cal.node);
     Ok(())
 }
@@ -297,7 +306,7 @@ pub fn calibrate_session(
             let model: Option<NodeCalibration> = store.node_model(n)?;
             let Some(model) = model else {
                 anyhow::bail!(
-                    "node {n} has no calibration (store one with `inkine node calibrate {n} --model FILE`)"
+                    "node {n} has no calibration (store one with `inkine node calibrate {n} --rig SHEET...` or `--model FILE`)"
                 );
             };
             models.insert(n, model);

@@ -3,7 +3,7 @@
 
 use crate::args::{
     CalibrateArgs, DemoArgs, ImportArgs, NodeCalibrateArgs, PlayerAdd, PlayerCommand, SessionAdd,
-    SessionCommand, SimArgs,
+    SessionAlign, SessionCommand, SimArgs,
 };
 use crate::people::open;
 use crate::{calibrate, fuse, import, people, simulate};
@@ -59,6 +59,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         left_handed: false,
         seed: 1,
         no_truth: true,
+        no_rig: false,
         json: false,
     };
     let scenario = simulate::scenario(&sim)?;
@@ -97,16 +98,16 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             sternum_shoulder_m: None,
         }),
     )?;
-    for model in &written.calibration_files {
-        let text = std::fs::read_to_string(model).with_context(|| model.display().to_string())?;
-        let cal: inkine_calib::NodeCalibration = serde_json::from_str(&text)
-            .with_context(|| format!("{}: not a node calibration", model.display()))?;
+    // each node calibrated from its simulated bench recordings
+    for (node, sheets) in &written.rig_sheets {
         calibrate::node(
             &db,
             &NodeCalibrateArgs {
-                id: cal.node,
-                model: model.clone(),
+                id: *node,
+                rig: sheets.clone(),
+                model: None,
                 hw_rev: None,
+                json: false,
             },
         )?;
     }
@@ -143,6 +144,20 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         .last()
         .map(|s| s.id.0)
         .context("the demo session was not stored")?;
+    // how each node sits on its segment, from the standing pose
+    calibrate::rig::align(
+        &db,
+        &SessionAlign {
+            session,
+            pose: written
+                .alignment_images
+                .iter()
+                .map(|(_, f)| f.clone())
+                .collect(),
+            json: false,
+        },
+    )?;
+
     import::run(
         &db,
         &ImportArgs {

@@ -177,6 +177,7 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
                 .collect();
             table(&["id", "player", "date", "name", "nodes"], &rows);
         }
+        SessionCommand::Align(a) => return crate::calibrate::rig::align(db, &a),
         SessionCommand::Show(a) => {
             let store = open(db)?;
             let s = store.session(SessionId(a.id))?;

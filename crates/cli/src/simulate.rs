@@ -1,15 +1,20 @@
 //! `inkine sim`: a virtual session from the simulator, written as the
-//! files a real session leaves: one SD image per node, plus the ground
-//! truth the evaluation compares against.
+//! files a real session leaves: one SD image per node; per node the SD
+//! images of its bench calibration (static poses, turntable, drill) with
+//! the operator's step sheets, and of the standing alignment pose; plus the
+//! ground truth the evaluation compares against.
 
 use crate::args::SimArgs;
 use crate::output::json;
 use anyhow::Context;
+use inkine_calib::rig::{RigAxis, RigReference, RigSheet, RigSheetStep};
 use inkine_sim::body::Anthropometrics;
+use inkine_sim::calibration::{self, CalibrationRecording, StepReference};
 use inkine_sim::gesture::GestureKind;
 use inkine_sim::scenario::Scenario;
-use inkine_sim::sensor::NodeId;
+use inkine_sim::sensor::{NodeId, NodeSensor};
 use inkine_sim::skeleton::Handedness;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -45,6 +50,12 @@ pub struct SimOutput {
     pub cards: Vec<SimCard>,
     /// Each node's true calibration (inkine-calib JSON).
     pub calibration_files: Vec<PathBuf>,
+    /// Per node, its rig step sheets (static, turntable, drill), each
+    /// naming its SD image: what `node calibrate --rig` fits from.
+    pub rig_sheets: Vec<(u8, Vec<PathBuf>)>,
+    /// Per node, its SD image of the standing alignment pose (for
+    /// `session align`).
+    pub alignment_images: Vec<(u8, PathBuf)>,
     /// Ground truth per gesture at 1 kHz (CSV).
     pub truth_files: Vec<PathBuf>,
 }
@@ -119,8 +130,109 @@ pub fn true_calibration(n: &inkine_sim::sensor::NodeSensor) -> inkine_calib::Nod
     cal
 }
 
-/// Simulates and writes everything into `out`.
+/// The length of each rig step and of the alignment pose, s: short enough
+/// for tests, long enough for the fits (calib's sim tests use the same).
+pub const RIG_STEP_S: f64 = 3.0;
+/// The alignment pose's length, s.
+pub const ALIGNMENT_POSE_S: f64 = 4.0;
+
+/// The operator's sheet for a simulated rig recording: each step's window
+/// in node time, trimmed of the 50 ms the rig takes to settle at its start
+/// and the last 5 ms (a low record's earlier axes), with its reference.
+pub fn rig_sheet(rec: &CalibrationRecording, image: &Path) -> RigSheet {
+    let steps = rec
+        .steps
+        .iter()
+        .map(|st| {
+            let (a, b) = rec.step_window_ms(st);
+            let axis = |i: usize| RigAxis {
+                axis: i.min(2),
+                negated: false,
+            };
+            let reference = match st.reference {
+                StepReference::Pose {
+                    axis: i,
+                    g_along_axis,
+                } => RigReference::Static {
+                    axis: axis(i),
+                    g: g_along_axis,
+                },
+                StepReference::Turntable {
+                    axis: i,
+                    tachometer_rpm,
+                    stripes,
+                } => RigReference::Turntable {
+                    axis: axis(i),
+                    tachometer_rpm,
+                    stripes,
+                },
+                StepReference::Drill {
+                    axis: i,
+                    radial_axis,
+                    tachometer_rpm,
+                    radius_m,
+                } => RigReference::Drill {
+                    axis: axis(i),
+                    radial_axis: axis(radial_axis),
+                    tachometer_rpm,
+                    radius_m,
+                    stripes: 1,
+                },
+            };
+            RigSheetStep {
+                window_ms: [a + 50, b.saturating_sub(5).max(a + 51)],
+                reference,
+            }
+        })
+        .collect();
+    RigSheet {
+        node: rec.node.node.id(),
+        hardware_revision: None,
+        image: image
+            .file_name()
+            .map_or_else(|| image.to_path_buf(), PathBuf::from),
+        steps,
+    }
+}
+
+/// Records and writes one node's rig sessions: images and sheets.
+fn write_rig(node: &NodeSensor, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let id = node.node.id();
+    let runs: [(&str, fn(&NodeSensor) -> CalibrationRecording); 3] = [
+        ("static", |n| calibration::static_poses(n, RIG_STEP_S, 1)),
+        ("turntable", |n| calibration::turntable(n, RIG_STEP_S, 4)),
+        ("drill", |n| calibration::drill(n, RIG_STEP_S, 0.032)),
+    ];
+    runs.par_iter()
+        .map(|(name, record)| -> anyhow::Result<PathBuf> {
+            let rec = record(node);
+            let image = out.join(format!("node{id}-rig-{name}.img"));
+            std::fs::write(&image, &rec.log.image).with_context(|| image.display().to_string())?;
+            let sheet = out.join(format!("node{id}-rig-{name}.json"));
+            std::fs::write(
+                &sheet,
+                serde_json::to_string_pretty(&rig_sheet(&rec, &image))?,
+            )
+            .with_context(|| sheet.display().to_string())?;
+            Ok(sheet)
+        })
+        .collect()
+}
+
+/// Simulates and writes everything into `out` (the rig and alignment
+/// recordings too).
 pub fn write(scenario: &Scenario, out: &Path, truth: bool) -> anyhow::Result<SimOutput> {
+    write_with(scenario, out, truth, true)
+}
+
+/// Simulates and writes into `out`; `rig` adds each node's calibration
+/// and alignment recordings.
+pub fn write_with(
+    scenario: &Scenario,
+    out: &Path,
+    truth: bool,
+    rig: bool,
+) -> anyhow::Result<SimOutput> {
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
     let session = scenario.build();
     let scenario_file = out.join("scenario.json");
@@ -151,6 +263,23 @@ pub fn write(scenario: &Scenario, out: &Path, truth: bool) -> anyhow::Result<Sim
             .with_context(|| file.display().to_string())?;
         calibration_files.push(file);
     }
+    let mut rig_sheets = Vec::new();
+    let mut alignment_images = Vec::new();
+    if rig {
+        rig_sheets = session
+            .nodes
+            .par_iter()
+            .map(|n| -> anyhow::Result<(u8, Vec<PathBuf>)> {
+                Ok((n.node.id(), write_rig(n, out)?))
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let pose = calibration::alignment_pose(&session, ALIGNMENT_POSE_S);
+        for (n, log) in session.nodes.iter().zip(&pose.logs) {
+            let file = out.join(format!("node{}-align.img", n.node.id()));
+            std::fs::write(&file, &log.image).with_context(|| file.display().to_string())?;
+            alignment_images.push((n.node.id(), file));
+        }
+    }
     let mut truth_files = Vec::new();
     if truth {
         for (i, t) in session.truth.iter().enumerate() {
@@ -169,6 +298,8 @@ pub fn write(scenario: &Scenario, out: &Path, truth: bool) -> anyhow::Result<Sim
         gestures: session.truth.len(),
         cards,
         calibration_files,
+        rig_sheets,
+        alignment_images,
         truth_files,
     })
 }
@@ -176,7 +307,7 @@ pub fn write(scenario: &Scenario, out: &Path, truth: bool) -> anyhow::Result<Sim
 /// `inkine sim`
 pub fn run(a: &SimArgs) -> anyhow::Result<()> {
     let s = scenario(a)?;
-    let out = write(&s, &a.out, !a.no_truth)?;
+    let out = write_with(&s, &a.out, !a.no_truth, !a.no_rig)?;
     if a.json {
         return json(&out);
     }
@@ -202,6 +333,14 @@ pub fn run(a: &SimArgs) -> anyhow::Result<()> {
         "  calibration models: {} JSON files (nodeN-calibration.json)",
         out.calibration_files.len()
     );
+    if !out.rig_sheets.is_empty() {
+        println!(
+            "  calibration rig: {} nodes, static poses, turntable and drill \
+             (nodeN-rig-*.img with their step sheets nodeN-rig-*.json); \
+             alignment pose: nodeN-align.img",
+            out.rig_sheets.len()
+        );
+    }
     if !out.truth_files.is_empty() {
         println!(
             "  ground truth: {} CSV files (truth-NNN.csv)",

@@ -1,0 +1,283 @@
+//! `inkine node calibrate ID --rig SHEET...` and `inkine session align`:
+//! a node's calibration fitted from its bench recordings (SD images with
+//! the operator's step sheets, `inkine_calib::rig`), and each node's
+//! placement on its segment measured from the standing alignment pose
+//! (`inkine_calib::procedure::align_node`), both stored in the node's model
+//! where `calibrate` and `fuse` read them.
+
+use super::store_model;
+use crate::args::{NodeCalibrateArgs, SessionAlign};
+use crate::output::{json, table};
+use crate::people::open;
+use anyhow::Context;
+use inkine_calib::procedure::{AlignmentSettings, align_node};
+use inkine_calib::rig::ChannelFit;
+use inkine_calib::{
+    NodeCalibration, RigRecording, RigSettings, RigSheet, StreamSettings, assemble_node_stream,
+    fit_rig,
+};
+use inkine_protocol::{Record, TimedRecord, decode_all};
+use inkine_store::SessionId;
+use serde::Serialize;
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+/// The pose is held still; its first half second is the node settling.
+const SETTLE_MS: u64 = 500;
+
+/// An SD image decoded.
+fn read_image(file: &Path) -> anyhow::Result<Vec<TimedRecord>> {
+    let name = file.display().to_string();
+    let bytes = std::fs::read(file).with_context(|| name.clone())?;
+    let (records, _) =
+        decode_all(&bytes[..]).with_context(|| format!("{name}: not an SD log image"))?;
+    Ok(records)
+}
+
+/// One sheet read, with its image decoded.
+struct Loaded {
+    name: String,
+    sheet: RigSheet,
+    image: PathBuf,
+    records: Vec<TimedRecord>,
+}
+
+fn load_sheet(file: &Path) -> anyhow::Result<Loaded> {
+    let name = file.display().to_string();
+    let text = std::fs::read_to_string(file).with_context(|| name.clone())?;
+    let sheet: RigSheet =
+        serde_json::from_str(&text).with_context(|| format!("{name}: not a rig step sheet"))?;
+    let image = file
+        .parent()
+        .unwrap_or_else(|| Path::new("."))
+        .join(&sheet.image);
+    let records = read_image(&image).with_context(|| format!("{name}: its image"))?;
+    Ok(Loaded {
+        name,
+        sheet,
+        image,
+        records,
+    })
+}
+
+/// What `node calibrate --rig --json` prints.
+#[derive(Debug, Serialize)]
+struct RigOutput<'a> {
+    node: u8,
+    hardware_revision: u32,
+    sheets: Vec<&'a str>,
+    images: Vec<&'a Path>,
+    channels: &'a [ChannelFit],
+    calibration: &'a NodeCalibration,
+}
+
+/// `inkine node calibrate ID --rig SHEET...`
+pub fn node(db: &Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
+    let loaded = a
+        .rig
+        .iter()
+        .map(|f| load_sheet(f.as_path()))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if let Some(l) = loaded.iter().find(|l| l.sheet.node != a.id) {
+        anyhow::bail!(
+            "{}: the sheet is for node {}, not node {}",
+            l.name,
+            l.sheet.node,
+            a.id
+        );
+    }
+    let recordings: Vec<RigRecording<'_>> = loaded
+        .iter()
+        .map(|l| RigRecording {
+            name: &l.name,
+            sheet: &l.sheet,
+            records: &l.records,
+        })
+        .collect();
+    let fit =
+        fit_rig(&recordings, &RigSettings::default()).with_context(|| format!("node {}", a.id))?;
+    let mut cal = fit.calibration;
+    if let Some(rev) = a.hw_rev {
+        cal.hardware_revision = rev;
+    }
+    let mut store = open(db)?;
+    // The sensors were calibrated; how the node sits on its segment was not.
+    if store.nodes()?.iter().any(|n| n.id == a.id)
+        && let Some(old) = store.node_model::<NodeCalibration>(a.id)?
+    {
+        cal.mounting = old.mounting;
+    }
+    store_model(&mut store, &cal)?;
+    if a.json {
+        return json(&RigOutput {
+            node: cal.node,
+            hardware_revision: cal.hardware_revision,
+            sheets: loaded.iter().map(|l| l.name.as_str()).collect(),
+            images: loaded.iter().map(|l| l.image.as_path()).collect(),
+            channels: &fit.channels,
+            calibration: &cal,
+        });
+    }
+    println!(
+        "node {}: calibration fitted from {} rig recording{} and stored",
+        cal.node,
+        loaded.len(),
+        if loaded.len() == 1 { "" } else { "s" }
+    );
+    let rows: Vec<Vec<String>> = fit
+        .channels
+        .iter()
+        .map(|c| {
+            vec![
+                c.sensor.name().to_string(),
+                inkine_calib::model::AXIS_NAMES[c.axis.min(2)].to_string(),
+                c.procedure.to_string(),
+                format!("{:.5}", c.channel.slope_counts_per_si),
+                c.sensor.unit().to_string(),
+                format!("{:.2}", c.channel.offset_counts),
+                c.channel
+                    .offset_sigma_counts
+                    .map_or_else(|| "-".into(), |s| format!("{s:.2}")),
+                if c.steps_excluded > 0 {
+                    format!("{} (+{} saturated)", c.steps_used, c.steps_excluded)
+                } else {
+                    c.steps_used.to_string()
+                },
+                format!("{:.3}", c.precision_pct),
+            ]
+        })
+        .collect();
+    table(
+        &[
+            "sensor",
+            "axis",
+            "procedure",
+            "slope_counts_per_si",
+            "per",
+            "offset_counts",
+            "sigma",
+            "steps",
+            "precision_%",
+        ],
+        &rows,
+    );
+    Ok(())
+}
+
+/// One node's measured placement.
+#[derive(Debug, Serialize)]
+struct Aligned {
+    node: u8,
+    segment: String,
+    image: PathBuf,
+    /// Node to segment, `[w, x, y, z]`.
+    segment_from_node_wxyz: [f64; 4],
+    deviation_from_nominal_deg: f64,
+    tilt_disagreement_deg: f64,
+    compass_spread_deg: f64,
+    samples: usize,
+}
+
+/// `inkine session align SESSION --pose IMAGES...`
+pub fn align(db: &Path, a: &SessionAlign) -> anyhow::Result<()> {
+    let mut store = open(db)?;
+    let session = store.session(SessionId(a.session))?;
+    let placed = session.info.placement.nodes();
+    // Standing, arms hanging: every segment in its neutral orientation, the
+    // segment frame (ISB: X anterior, Y proximal, Z right) to the world.
+    let world_from_segment = inkine_fusion::frames::world::isb_from_segment().inverse();
+    let mut done = Vec::new();
+    let mut seen = BTreeSet::new();
+    for file in &a.pose {
+        let name = file.display().to_string();
+        let records = read_image(file)?;
+        let nodes: BTreeSet<u8> = records
+            .iter()
+            .filter(|r| matches!(r.record, Record::High(_)))
+            .map(|r| r.node)
+            .collect();
+        if nodes.is_empty() {
+            anyhow::bail!("{name}: no IMU records");
+        }
+        for n in nodes {
+            if !seen.insert(n) {
+                anyhow::bail!("{name}: node {n} is in more than one pose image");
+            }
+            let segment = placed
+                .iter()
+                .find(|&&(_, id)| id == n)
+                .map(|(s, _)| s.to_string())
+                .ok_or_else(|| {
+                    anyhow::anyhow!("{name}: node {n} is not placed in session {}", a.session)
+                })?;
+            let mut model: NodeCalibration = store.node_model(n)?.ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{name}: node {n} has no calibration (run `inkine node calibrate {n}` first)"
+                )
+            })?;
+            let mine: Vec<TimedRecord> = records.iter().filter(|r| r.node == n).cloned().collect();
+            let stream = assemble_node_stream(&mine, &model, &StreamSettings::default())
+                .with_context(|| name.clone())?;
+            let start = stream.start_ms().unwrap_or(0) + SETTLE_MS;
+            let from = stream.samples.partition_point(|s| s.time_ms < start);
+            let what = format!("{name}: node {n} ({segment})");
+            let al = align_node(
+                &what,
+                &stream.samples[from..],
+                &world_from_segment,
+                &AlignmentSettings::default(),
+            )?;
+            model.mounting.measured_segment_from_node = Some(al.segment_from_node);
+            store_model(&mut store, &model)?;
+            let q = al.segment_from_node;
+            done.push(Aligned {
+                node: n,
+                segment,
+                image: file.clone(),
+                segment_from_node_wxyz: [q.w, q.i, q.j, q.k],
+                deviation_from_nominal_deg: model
+                    .mounting
+                    .deviation_from_nominal_rad()
+                    .unwrap_or(0.0)
+                    .to_degrees(),
+                tilt_disagreement_deg: al.tilt_disagreement_rad.to_degrees(),
+                compass_spread_deg: al.compass_spread_rad.to_degrees(),
+                samples: al.samples,
+            });
+        }
+    }
+    if a.json {
+        return json(&done);
+    }
+    println!(
+        "session {}: {} node{} aligned",
+        a.session,
+        done.len(),
+        if done.len() == 1 { "" } else { "s" }
+    );
+    let rows: Vec<Vec<String>> = done
+        .iter()
+        .map(|d| {
+            vec![
+                d.node.to_string(),
+                d.segment.clone(),
+                format!("{:.1}", d.deviation_from_nominal_deg),
+                format!("{:.2}", d.tilt_disagreement_deg),
+                format!("{:.2}", d.compass_spread_deg),
+                d.samples.to_string(),
+            ]
+        })
+        .collect();
+    table(
+        &[
+            "node",
+            "segment",
+            "off_nominal_deg",
+            "compass_tilt_off_deg",
+            "compass_spread_deg",
+            "samples",
+        ],
+        &rows,
+    );
+    Ok(())
+}
