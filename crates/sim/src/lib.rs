@@ -52,8 +52,9 @@
 //! 22 → 31 °C with τ = 300 s). Recordings: [`calibration::static_poses`],
 //! [`calibration::turntable`] (tachometer reading = stripes × rpm),
 //! [`calibration::drill`] (tachometer, radius, 1 % wobble, 1° tilt),
-//! [`calibration::alignment_pose`] (true segment and node-to-segment
-//! orientations). Each has per-step references and the decoded high/low
+//! [`calibration::alignment_pose`] (standing, arm flat against a wall) and
+//! [`calibration::alignment_pose_lying`] (face down, hands flat), with the
+//! true segment and node-to-segment orientations. Each has per-step references and the decoded high/low
 //! streams with full node time.
 //!
 //! **Truth** ([`truth::GestureTruth`] → [`truth::TruthTable`] of

@@ -183,7 +183,7 @@ pub struct TruthSample {
     pub clinical: ClinicalLoads,
     /// Whether the ball is in the hand.
     pub ball_in_hand: bool,
-    /// Speed of the held object's centre (ball, bat sweet spot) or of the
+    /// Speed of the held object's centre (ball centre, bat CoM) or of the
     /// hand CoM, m/s.
     pub held_speed_m_s: f64,
 }
