@@ -53,6 +53,8 @@ struct Fused {
     joints: Vec<inkine_store::JointSeries>,
     stats: PitchStats,
     peaks: Vec<SegmentPeakRow>,
+    /// Segment poses for the exports (SEGMENT_POSE).
+    poses: Vec<inkine_store::SegmentPoseSeries>,
 }
 
 /// One fused gesture, for the summary.
@@ -376,6 +378,7 @@ fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fused> {
         })
         .collect();
     Ok(Fused {
+        poses: crate::export::poses::segment_poses(&p.skeleton, &out, &p.grid_base_s, n),
         joints,
         stats,
         peaks,
@@ -520,6 +523,7 @@ pub fn fuse_gestures(
             match r {
                 Ok(f) => {
                     store.replace_physics(g.id, &f.joints, &f.stats, &f.peaks)?;
+                    store.replace_poses(g.id, &f.poses)?;
                     fused.push(FusedGesture {
                         gesture: g.id,
                         session: g.session,
