@@ -605,7 +605,8 @@ mod tests {
                 .all(|j| j.force_rms_pct == 0.0 && j.peak_force_error_pct == 0.0)
         );
         assert_eq!(e[0].angle_rms_deg, Some(0.0));
-        assert_eq!(e[1].angle_rms_deg, None);
+        // the ground joint has no anatomical angle
+        assert_eq!(e[4].angle_rms_deg, None);
         // 10 % too large, one sample late
         let est: Vec<Instant> = truth
             .iter()
