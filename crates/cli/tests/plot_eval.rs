@@ -191,7 +191,15 @@ fn svg_figures_hold_one_line_per_series_and_the_overlay_adds_them() {
         g,
         "raw",
         &png,
-        &["--width", "900", "--row-height", "300", "--camera-average"],
+        &[
+            "--node",
+            "1",
+            "--width",
+            "900",
+            "--row-height",
+            "300",
+            "--camera-average",
+        ],
     );
     assert_eq!(summary["panels"][0]["series"].as_array().unwrap().len(), 6);
     let (w, h, ink) = decode_png(&png);
