@@ -215,27 +215,10 @@ pub fn angle_series(
             joint_angles(skeleton, &q, handedness)
         })
         .collect();
-    // Unwrap outward from the most abducted sample: with the arm hanging (abduction
-    // near 0) the rotation about the humerus is ill-defined and its noise would
-    // otherwise carry whole turns into the throw; at the arm's highest it is well
-    // defined and keeps its principal value.
-    let anchor = out
-        .iter()
-        .enumerate()
-        .max_by(|a, b| {
-            a.1.shoulder_abduction_rad
-                .total_cmp(&b.1.shoulder_abduction_rad)
-        })
-        .map_or(0, |(k, _)| k);
-    for k in anchor + 1..out.len() {
+    for k in 1..out.len() {
         let previous = out[k - 1].shoulder_external_rotation_rad;
         let a = &mut out[k].shoulder_external_rotation_rad;
         *a = nearest_branch(*a, previous);
-    }
-    for k in (0..anchor).rev() {
-        let next = out[k + 1].shoulder_external_rotation_rad;
-        let a = &mut out[k].shoulder_external_rotation_rad;
-        *a = nearest_branch(*a, next);
     }
     out
 }
