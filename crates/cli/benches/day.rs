@@ -64,6 +64,7 @@ fn simulate_day(pitches: usize, hours: f64) -> Day {
         left_handed: false,
         seed: 7,
         no_truth: true,
+        no_rig: true,
         json: false,
     };
     let mut scenario: Scenario = simulate::scenario(&args).expect("scenario");

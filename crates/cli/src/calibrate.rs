@@ -256,17 +256,6 @@ impl RawNode {
     }
 }
 
-/// One node's gesture rebuilt through the calibration from its stored raw
-/// samples (see [`RawNode::stream`]).
-pub fn node_stream(
-    store: &Store,
-    gesture: GestureId,
-    node: u8,
-    cal: &NodeCalibration,
-) -> anyhow::Result<(inkine_calib::NodeStream, Vec<f64>)> {
-    RawNode::load(store, gesture, node)?.stream(cal)
-}
-
 /// What `calibrate` did for one node.
 #[derive(Debug, Clone, Serialize)]
 pub struct NodeResult {

@@ -40,7 +40,6 @@ const MPH_PER_M_S: f64 = 2.236_936_292_054_402;
 
 /// A gesture ready to fuse: its skeleton and input, and the grid's times.
 struct Prepared {
-    gesture: Gesture,
     skeleton: Skeleton,
     handedness: Handedness,
     input: GestureInput,
@@ -202,7 +201,7 @@ fn load(
 /// orientations, all on one 1 kHz base-station grid. Pure computation.
 fn prepare(loaded: Loaded) -> anyhow::Result<Prepared> {
     let Loaded {
-        gesture,
+        gesture: _,
         mut skeleton,
         handedness,
         nodes: raw,
@@ -274,7 +273,6 @@ fn prepare(loaded: Loaded) -> anyhow::Result<Prepared> {
     corrections.sort_unstable();
     corrections.dedup();
     Ok(Prepared {
-        gesture,
         skeleton,
         handedness,
         input: GestureInput {

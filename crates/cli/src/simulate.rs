@@ -195,10 +195,13 @@ pub fn rig_sheet(rec: &CalibrationRecording, image: &Path) -> RigSheet {
     }
 }
 
+/// A simulated rig procedure of one node.
+type RigRun = fn(&NodeSensor) -> CalibrationRecording;
+
 /// Records and writes one node's rig sessions: images and sheets.
 fn write_rig(node: &NodeSensor, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let id = node.node.id();
-    let runs: [(&str, fn(&NodeSensor) -> CalibrationRecording); 3] = [
+    let runs: [(&str, RigRun); 3] = [
         ("static", |n| calibration::static_poses(n, RIG_STEP_S, 1)),
         ("turntable", |n| calibration::turntable(n, RIG_STEP_S, 4)),
         ("drill", |n| calibration::drill(n, RIG_STEP_S, 0.032)),

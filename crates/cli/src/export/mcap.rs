@@ -54,7 +54,7 @@ pub struct McapSummary {
 
 /// A base-station time as an MCAP log time.
 fn log_time_ns(t_s: f64) -> anyhow::Result<u64> {
-    if !t_s.is_finite() || t_s < 0.0 || t_s > 1.8e10 {
+    if !t_s.is_finite() || !(0.0..=1.8e10).contains(&t_s) {
         bail!("base-station time {t_s} s cannot be an MCAP log time");
     }
     Ok((t_s * 1e9).round() as u64)
