@@ -2,8 +2,8 @@
 //! exact truth: every node under 2° RMS over the framed gesture with the full sensor
 //! model (through the logs, the decoder and calibration, with the sim's true
 //! calibration), noise-free under 0.1°. The 6-axis, compass-mode, forward,
-//! compass-alone, gyro-alone and VQF figures are printed beside (run with
-//! `--nocapture`). Framing is tested in `sim_framing.rs`.
+//! compass-alone and gyro-alone figures are printed beside (run with `--nocapture`).
+//! Framing is tested in `sim_framing.rs`, the comparison with VQF in `sim_vqf.rs`.
 
 #[allow(dead_code)]
 mod sim_support;
@@ -18,7 +18,7 @@ use inkine_fusion::orientation::{
 use inkine_sim::gesture::GestureKind;
 use inkine_sim::scenario::{Scenario, Session};
 use inkine_sim::sensor::SensorErrors;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use sim_support::{DT, Exact, TrueSignals, exact, stream_of, true_boundaries, truth_of};
 /// Rest included before and after a framed gesture when smoothing, samples.
 const MARGIN: usize = 1400;
@@ -155,7 +155,6 @@ fn full_sensor_model(kind: GestureKind, seed: u64) {
     let framing = FramingSettings::default();
     let cf = CompassFrame::default();
     let mut worst = 0.0f64;
-    let (mut vqf_sum, mut ours_sum) = (0.0, 0.0);
     for node in &s.nodes {
         let stream = stream_of(&s, node);
         let truth = truth_of(node, &stream);
@@ -215,47 +214,6 @@ fn full_sensor_model(kind: GestureKind, seed: u64) {
             })
             .collect();
         let ef = rms_deg(&fwd[framed.clone()], t);
-        // VQF (Laidig and Seel 2023) on the same samples, online 9-axis. Its earth frame
-        // is z-up, so both it and our forward filter are compared after aligning each
-        // with the truth at the gesture's start (one constant world rotation).
-        let mut vqf = vqf_rs::VQF::new(DT, None, Some(0.15), None);
-        // Both run from the recording's start here, so VQF's slow heading filter has
-        // the whole lead-in to converge.
-        let vq: Vec<Orientation> = stream.samples[..hi]
-            .iter()
-            .map(|x| {
-                let (w, a) = (x.angular_rate_rad_s, x.specific_force_m_s2);
-                vqf.update_gyr([w.x, w.y, w.z]);
-                vqf.update_acc([a.x, a.y, a.z]);
-                if let Some(m) = x.magnetic_field_node_ut {
-                    vqf.update_mag([m.x, m.y, m.z]);
-                }
-                let q = vqf.quat_9d();
-                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.0, q.1, q.2, q.3))
-            })
-            .collect();
-        let mut f0 = OrientationFilter::new(Settings::default());
-        let fwd0: Vec<Orientation> = stream.samples[..hi]
-            .iter()
-            .map(|x| {
-                let h = x.magnetic_field_node_ut.map(HeadingInput::Magnetometer);
-                f0.update(
-                    &x.angular_rate_rad_s,
-                    Some(&x.specific_force_m_s2),
-                    h.as_ref(),
-                    DT,
-                );
-                f0.orientation()
-            })
-            .collect();
-        let aligned = |est: &[Orientation]| {
-            let c = truth[g.start] * est[g.start].inverse();
-            let e: Vec<Orientation> = est[g.start..g.end].iter().map(|q| c * q).collect();
-            rms_deg(&e, t)
-        };
-        let (ef_aligned, ev_aligned) = (aligned(&fwd0), aligned(&vq));
-        vqf_sum += ev_aligned;
-        ours_sum += ef_aligned;
         // The compass alone: its latest reading held.
         let mut last = None;
         let compass_only: Vec<Orientation> = stream.samples[..g.end]
@@ -290,24 +248,10 @@ fn full_sensor_model(kind: GestureKind, seed: u64) {
             .collect();
         let eg = rms_deg(&gyro_only, &truth[g.start + 1..=g.end]);
         eprintln!(
-            "{kind:?} full model {:?}: from the recording's start, forward 9-axis {:.3}° (start-aligned {ef_aligned:.3}°) vs VQF 9D start-aligned {ev_aligned:.3}°",
-            node.node,
-            rms_deg(&fwd0[g.start..g.end], t)
-        );
-        eprintln!(
             "{kind:?} full model {:?}: gesture {}..{} (tol {:.2}/{:.2}); RMS smoothed 9-axis {e9:.3}°, 6-axis tilt {e6:.3}°, compass mode {ec:.3}°, forward 9-axis {ef:.3}°, compass alone {ecomp:.3}°, gyro alone {eg:.3}° (initial {e0:.3}°)",
             node.node, g.start, g.end, g.start_tolerance, g.end_tolerance
         );
         worst = worst.max(e9);
     }
     assert!(worst < 2.0, "worst node {worst}° RMS");
-    eprintln!(
-        "mean start-aligned RMS over nodes: ours {:.3}°, VQF {:.3}°",
-        ours_sum / 5.0,
-        vqf_sum / 5.0
-    );
-    assert!(
-        ours_sum <= vqf_sum,
-        "ours {ours_sum} vs VQF {vqf_sum} (sum over nodes)"
-    );
 }
