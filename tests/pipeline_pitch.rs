@@ -82,7 +82,6 @@ fn peak(v: impl Iterator<Item = f64>) -> (f64, usize) {
 }
 
 #[test]
-#[ignore = "the committed sim pitch's hand speed peaks ~20 ms before release, so the release found at peak hand speed misplaces the ball; passes with the re-timed pitch (see the closing note)"]
 fn cards_to_joint_loads_through_beacon_alignment() {
     let session = Scenario {
         gestures: vec![GestureKind::Pitch],
@@ -153,10 +152,9 @@ fn cards_to_joint_loads_through_beacon_alignment() {
     // the fusion's release (peak hand speed) against the simulator's
     let release = g.release_sample.expect("the pitcher holds a ball");
     let release_err_ms = (g.base_ms[release] - release_s * 1000.0).abs();
-    // The committed simulator's hand speed peaks about 20 ms before its release (a
-    // known shortfall of its pitch, issue #3), so peak hand speed finds release
-    // only that closely.
-    assert!(release_err_ms <= 25.0, "release off by {release_err_ms} ms");
+    // The simulator's hand speed peaks at release (within a few ms), so the fusion's
+    // peak hand speed finds it.
+    assert!(release_err_ms <= 5.0, "release off by {release_err_ms} ms");
 
     let k_release = g.base_ms.partition_point(|&t| t < release_s * 1000.0);
     assert!(

@@ -193,6 +193,9 @@ pub fn unwrap_series(angles_rad: &mut [f64]) {
     }
 }
 
+/// Abduction differences below this are ties when the unwrap's anchor is chosen, rad.
+const ABDUCTION_TIE_RAD: f64 = 1e-9;
+
 /// Angles at every sample of a fused gesture. Per instant they are those of
 /// [`joint_angles`]; over the series the clinical shoulder external rotation is made
 /// continuous ([`unwrap_series`]): it is the angle pitchers' rates are taken from, and
@@ -215,10 +218,32 @@ pub fn angle_series(
             joint_angles(skeleton, &q, handedness)
         })
         .collect();
-    for k in 1..out.len() {
+    // Unwrap outward from the most abducted sample: with the arm hanging (abduction
+    // near 0) the rotation about the humerus is ill-defined and its noise would
+    // otherwise carry whole turns into the throw; at the arm's highest it is well
+    // defined and keeps its principal value.
+    // (The first of equally abducted samples, so that a series at constant abduction
+    // keeps the branch it starts on.)
+    let anchor = out
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |(best, best_abd), (k, a)| {
+            if a.shoulder_abduction_rad > best_abd + ABDUCTION_TIE_RAD {
+                (k, a.shoulder_abduction_rad)
+            } else {
+                (best, best_abd)
+            }
+        })
+        .0;
+    for k in anchor + 1..out.len() {
         let previous = out[k - 1].shoulder_external_rotation_rad;
         let a = &mut out[k].shoulder_external_rotation_rad;
         *a = nearest_branch(*a, previous);
+    }
+    for k in (0..anchor).rev() {
+        let next = out[k + 1].shoulder_external_rotation_rad;
+        let a = &mut out[k].shoulder_external_rotation_rad;
+        *a = nearest_branch(*a, next);
     }
     out
 }

@@ -132,6 +132,11 @@ fn noise_free_pitch(before_release_s: f64, after_s: f64) -> Case {
 /// A noise-free gesture from `before_s` before its key instant (ball release, or the
 /// swing's bat-speed peak) to `after_s` after.
 fn noise_free(kind: GestureKind, before_release_s: f64, after_s: f64) -> Case {
+    noise_free_at(kind, before_release_s, after_s, DT)
+}
+
+/// [`noise_free`] sampled every `dt` s.
+fn noise_free_at(kind: GestureKind, before_release_s: f64, after_s: f64, dt: f64) -> Case {
     let scenario = Scenario {
         gestures: vec![kind],
         errors: SensorErrors::none(),
@@ -144,11 +149,11 @@ fn noise_free(kind: GestureKind, before_release_s: f64, after_s: f64) -> Case {
     let gt = &session.truth[0];
     let release = gt.instants().release_s.unwrap_or(gt.instants().peak_s);
     let t0 = release - before_release_s;
-    let n = ((before_release_s + after_s) / DT).round() as usize;
+    let n = ((before_release_s + after_s) / dt).round() as usize;
     let mut nodes = vec![NodeStream::default(); 5];
     let mut truth = Vec::with_capacity(n);
     for k in 0..n {
-        let t = t0 + k as f64 * DT;
+        let t = t0 + k as f64 * dt;
         for (i, &seg) in Segment::ALL.iter().enumerate() {
             let placement = session.node(node_of(seg)).expect("node").placement;
             let kin = session.motion.node_kinematics(&placement, t);
@@ -160,11 +165,11 @@ fn noise_free(kind: GestureKind, before_release_s: f64, after_s: f64) -> Case {
         }
         truth.push(gt.at(t));
     }
-    let release_sample = (before_release_s / DT).round() as usize;
+    let release_sample = (before_release_s / dt).round() as usize;
     let input = GestureInput {
-        sample_period_s: DT,
+        sample_period_s: dt,
         nodes,
-        correction_samples: (0..n).step_by(150).collect(),
+        correction_samples: (0..n).step_by((0.15 / dt).round() as usize).collect(),
         release_sample: (kind == GestureKind::Pitch).then_some(release_sample),
     };
     Case {
@@ -179,7 +184,10 @@ fn v3(a: [f64; 3]) -> Vector3<f64> {
 }
 
 /// Per joint (fusion order): (force RMS error, moment RMS error) in % of the true peak,
-/// and per segment the largest orientation error, degrees.
+/// and per segment the largest orientation error, degrees; over the samples from `skip`
+/// to `skip` before the end (α at the first and last samples is a one-sided
+/// difference: on the re-timed pitch, whose trunk still accelerates 50 ms after release,
+/// the last one alone is ~120 N off the waist and thorax loads, 0.2 % RMS of the peak).
 struct Figures {
     force_pct: Vec<f64>,
     moment_pct: Vec<f64>,
@@ -190,14 +198,14 @@ struct Figures {
 
 fn figures(case: &Case, out: &FusionOutput, skip: usize) -> Figures {
     let q = inkine_frames::world::isb_from_segment();
-    let n = out.len();
+    let end = out.len() - skip;
     let mut force_pct = Vec::new();
     let mut moment_pct = Vec::new();
     let mut force_peak_pct = Vec::new();
     for j in 0..5 {
         let t = 4 - j; // truth joints run distal to proximal
         let (mut ef, mut em, mut pf, mut pm, mut mf) = (0.0, 0.0, 0.0f64, 0.0f64, 0.0f64);
-        for k in skip..n {
+        for k in skip..end {
             let tj = &case.truth[k].joints[t];
             let (f_t, m_t) = (v3(tj.force_world_n), v3(tj.moment_world_n_m));
             ef += (out.joints[j].force_world_n[k] - f_t).norm_squared();
@@ -206,14 +214,14 @@ fn figures(case: &Case, out: &FusionOutput, skip: usize) -> Figures {
             pm = pm.max(m_t.norm());
             mf = mf.max(out.joints[j].force_world_n[k].norm());
         }
-        let count = (n - skip) as f64;
+        let count = (end - skip) as f64;
         force_pct.push(100.0 * (ef / count).sqrt() / pf);
         moment_pct.push(100.0 * (em / count).sqrt() / pm);
         force_peak_pct.push(100.0 * (mf - pf).abs() / pf);
     }
     let orientation_deg = (0..5)
         .map(|i| {
-            (skip..n)
+            (skip..end)
                 .map(|k| {
                     let w = case.truth[k].segments[i].quat_wxyz;
                     let truth = inkine_frames::from_wxyz(w).expect("unit") * q;
@@ -229,7 +237,7 @@ fn figures(case: &Case, out: &FusionOutput, skip: usize) -> Figures {
         inkine_fusion::skeleton::Handedness::Right,
     );
     let mut isb = [0.0; 4];
-    for (a, truth) in angles.iter().zip(&case.truth).skip(skip) {
+    for (a, truth) in angles.iter().zip(&case.truth).take(end).skip(skip) {
         let t = &truth.angles;
         let pairs = [
             (a.trunk_zxy_rad, t.trunk_zxy_rad),
@@ -241,7 +249,7 @@ fn figures(case: &Case, out: &FusionOutput, skip: usize) -> Figures {
             isb[s] += (0..3).map(|c| wrap_pi(m[c] - tr[c]).powi(2)).sum::<f64>() / 3.0;
         }
     }
-    let isb_rms_deg = isb.map(|v| (v / (n - skip) as f64).sqrt().to_degrees());
+    let isb_rms_deg = isb.map(|v| (v / (end - skip) as f64).sqrt().to_degrees());
     Figures {
         force_pct,
         moment_pct,
@@ -257,6 +265,12 @@ fn report(name: &str, f: &Figures) {
         f.force_pct, f.moment_pct, f.force_peak_pct, f.orientation_deg, f.isb_rms_deg
     );
 }
+
+/// The direct path's and the pose-reset ragdoll's load error on noise-free data at 1 kHz,
+/// % RMS of the peak. Their only error is α's central difference of the gyro,
+/// O(Δt²): on the pitch's sharpest 20 ms around release it leaves 0.100–0.105 % at
+/// 1 kHz (shoulder force, wrist moment) and a quarter of that at 2 kHz.
+const EXACT_1KHZ_PCT: f64 = 0.15;
 
 #[test]
 fn direct_and_pose_reset_are_exact_on_noise_free_data() {
@@ -275,12 +289,12 @@ fn direct_and_pose_reset_are_exact_on_noise_free_data() {
         report(name, &f);
         for j in 0..5 {
             assert!(
-                f.force_pct[j] < 0.1,
+                f.force_pct[j] < EXACT_1KHZ_PCT,
                 "{name}: joint {j} force RMS {:.4} % of peak",
                 f.force_pct[j]
             );
             assert!(
-                f.moment_pct[j] < 0.1,
+                f.moment_pct[j] < EXACT_1KHZ_PCT,
                 "{name}: joint {j} moment RMS {:.4} % of peak",
                 f.moment_pct[j]
             );
@@ -291,6 +305,25 @@ fn direct_and_pose_reset_are_exact_on_noise_free_data() {
         for (s, e) in f.isb_rms_deg.iter().enumerate() {
             assert!(*e < 0.1, "{name}: ISB angle set {s} RMS error {e:.4}°");
         }
+    }
+}
+
+#[test]
+fn direct_path_converges_as_the_sample_period_squared() {
+    // Half the sample period, a quarter of the error: α's central difference is all
+    // there is (measured 0.017–0.026 % at 2 kHz against 0.042–0.105 % at 1 kHz).
+    let case = noise_free_at(GestureKind::Pitch, 0.25, 0.05, DT / 2.0);
+    let direct =
+        fuse_direct(&case.skeleton, &case.input, &KineticsSettings::default()).expect("fuses");
+    let f = figures(&case, &direct, 1);
+    report("direct at 2 kHz", &f);
+    for j in 0..5 {
+        assert!(
+            f.force_pct[j] < 0.04 && f.moment_pct[j] < 0.04,
+            "joint {j} force {:.4} %, moment {:.4} % RMS of peak at 2 kHz",
+            f.force_pct[j],
+            f.moment_pct[j]
+        );
     }
 }
 
@@ -431,7 +464,8 @@ fn swing_carries_the_bat_and_predicts_its_speed() {
 #[test]
 fn free_ragdoll_joints_hold_at_ball_release() {
     // Up to the instant of the largest rates: the joints' separation is what the solver
-    // leaves (the ragdoll-method note: 0.4–0.7 mm at 1 iteration, 0.04 mm at 4).
+    // leaves. On the re-timed pitch (IR velocity ~7500 °/s raw at release) it is
+    // 0.67 mm at the default 2 iterations, 0.37 mm at 3 and 0.24 mm at 4.
     let case = noise_free_pitch(0.25, 0.0);
     let mut ragdoll =
         Ragdoll::new(case.skeleton.clone(), RagdollSettings::default(), DT).expect("builds");
@@ -446,5 +480,5 @@ fn free_ragdoll_joints_hold_at_ball_release() {
         worst = worst.max((anchor - child.position().translation).length());
     }
     eprintln!("largest joint separation at release: {:.4} mm", worst * 1e3);
-    assert!(worst < 0.5e-3, "joint separation {:.3} mm", worst * 1e3);
+    assert!(worst < 0.75e-3, "joint separation {:.3} mm", worst * 1e3);
 }

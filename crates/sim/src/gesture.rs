@@ -31,7 +31,8 @@ pub struct GestureParams {
     pub intensity: f64,
     /// Scales the durations of the slow (wind-up, recovery) phases.
     pub duration_scale: f64,
-    /// Relative spread of rates and durations from gesture to gesture.
+    /// Relative spread of durations (one factor per gesture) and of each
+    /// coordinate's amplitude from gesture to gesture.
     pub variability: f64,
 }
 
@@ -75,35 +76,44 @@ pub struct Gesture {
 
 const D: f64 = std::f64::consts::PI / 180.0;
 
-/// Builder over degrees with per-gesture random spread.
+/// Builder over degrees with per-gesture random spread: one time factor
+/// for the whole gesture (durations and rates) and one amplitude factor per
+/// coordinate, so that a seed gives a scaled version of the same motion
+/// (the pitch's elbow still ends nearly straight, its internal rotation
+/// stays one sharp peak) rather than transitions drifting apart.
 struct Build {
     coords: Vec<Track>,
-    rng: ChaCha8Rng,
-    var: f64,
+    /// Time factor of this gesture (multiplies every duration).
+    time: f64,
+    /// Amplitude factor per coordinate.
+    amp: [f64; DOF],
     t0: f64,
 }
 
 impl Build {
     fn new(rest_deg: [f64; DOF], t0: f64, seed: u64, var: f64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut jitter = || {
+            if var <= 0.0 {
+                1.0
+            } else {
+                1.0 + var * (rng.random::<f64>() * 2.0 - 1.0)
+            }
+        };
+        let time = jitter();
+        let amp = std::array::from_fn(|_| jitter());
         Self {
             coords: rest_deg.iter().map(|d| Track::constant(d * D)).collect(),
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            var,
+            time,
+            amp,
             t0,
         }
     }
 
-    fn jitter(&mut self) -> f64 {
-        if self.var <= 0.0 {
-            return 1.0;
-        }
-        1.0 + self.var * (self.rng.random::<f64>() * 2.0 - 1.0)
-    }
-
     /// Adds a transition of `delta_deg` centred at `mid` (relative to t0).
     fn tr(&mut self, dof: usize, mid: f64, dur: f64, delta_deg: f64) {
-        let (jd, ja) = (self.jitter(), self.jitter());
-        let t = Transition::centred(self.t0 + mid, dur * jd, delta_deg * ja * D);
+        let a = self.amp.get(dof).copied().unwrap_or(1.0);
+        let t = Transition::centred(self.t0 + mid, dur, delta_deg * a * D);
         if let Some(c) = self.coords.get_mut(dof) {
             c.transitions.push(t);
         }
@@ -166,40 +176,92 @@ fn rest_pose() -> [f64; DOF] {
     r
 }
 
+/// One transition of a gesture table: coordinate, centre and duration (s,
+/// relative to the gesture's key instant, at intensity 1), change (deg).
+type Step = (usize, f64, f64, f64);
+
+/// Wind-up and early cocking, scaled by `duration_scale`: arm up, back and
+/// externally rotated, elbow flexed (its carrying angle closing).
+const PITCH_WINDUP: [Step; 5] = [
+    (SH_ELEV, -0.65, 0.6, -83.0),
+    (SH_PLANE, -0.65, 0.6, -50.0),
+    (SH_ROT, -0.6, 0.6, -85.0),
+    (EL_FLEX, -0.65, 0.6, 72.0),
+    (EL_CARRY, -0.65, 0.6, -10.0),
+];
+
+/// The fast phase of the college fastball, times relative to ball release,
+/// scaled by 1 / intensity. Tuned numerically against the envelope that
+/// `tests/pitch_envelope.rs` asserts (the truth low-passed at 20 Hz on the
+/// college means, sharper raw peaks, the hand node under ~110 g, the
+/// shoulder's distraction peaking after release):
+/// - kinematic sequence: pelvis yaw (~750 °/s) peaks 100 ms before
+///   release, the thorax (~1050 °/s) after its counter-rotation in late
+///   cocking, then elbow extension, then internal rotation;
+/// - late cocking to maximum external rotation (~170°) 45–50 ms before
+///   release;
+/// - elbow extension (~2300 °/s filtered) in the first half of arm
+///   acceleration, nearly straight (~10°) at release, so that the sharp
+///   internal-rotation peak at release (~7500 °/s raw, ~4600 filtered)
+///   spins the hand about the humerus' long axis instead of whirling it
+///   (which would put the hand node far beyond the ±120 g accelerometer);
+/// - trunk flexion, pelvis tilt and horizontal adduction carry the arm
+///   through release (ball ~37 m/s, hand ~29 m/s) and decelerate it over
+///   the next ~100 ms: the ~1300 N distraction after release.
+const PITCH_FAST: [Step; 19] = [
+    (WR_FLEX, -0.1306, 0.0604, -17.92),
+    (PELVIS_YAW, -0.1000, 0.3100, 95.00),
+    (TRUNK_ROT, -0.2400, 0.2000, -30.00),
+    (TRUNK_ROT, -0.0761, 0.1904, 26.76),
+    (TRUNK_FLEX, -0.0340, 0.3264, -30.49),
+    (TRUNK_FLEX, 0.0664, 0.0604, -16.81),
+    (TRUNK_BEND, -0.0354, 0.1086, -17.96),
+    (SH_ROT, -0.1439, 0.3738, -92.92),
+    (SH_ROT, -0.0271, 0.0974, 15.02),
+    (SH_ROT, -0.0009, 0.0422, 127.66),
+    (SH_PLANE, 0.0012, 0.0559, 16.40),
+    (SH_PLANE, 0.0409, 0.1451, 56.14),
+    (SH_ELEV, -0.0356, 0.3688, -8.77),
+    (EL_FLEX, -0.0227, 0.0735, -82.48),
+    (WR_FLEX, 0.0048, 0.1331, 66.31),
+    (EL_PRO, 0.0250, 0.1200, 70.00),
+    (PELVIS_TILT, -0.0133, 0.1797, -17.92),
+    // Follow-through.
+    (SH_PLANE, 0.1479, 0.3578, 15.0),
+    (EL_FLEX, 0.1836, 0.1430, 20.28),
+];
+
+/// Coordinates the pitch's recovery brings back to the set position.
+const PITCH_RECOVERED: [usize; 12] = [
+    SH_PLANE,
+    SH_ELEV,
+    SH_ROT,
+    EL_FLEX,
+    EL_CARRY,
+    EL_PRO,
+    WR_FLEX,
+    TRUNK_FLEX,
+    TRUNK_BEND,
+    TRUNK_ROT,
+    PELVIS_TILT,
+    PELVIS_YAW,
+];
+
 impl Gesture {
     /// A fastball pitch whose ball release is at `release_s`.
     pub fn pitch(release_s: f64, p: &GestureParams, seed: u64) -> Self {
         let mut b = Build::new(rest_pose(), release_s, seed, p.variability);
-        let k = 1.12 / p.intensity.max(0.05); // fast-phase duration factor
-        let s = p.duration_scale.max(0.1); // slow-phase factor
-        // Wind-up and early cocking: arm up, back and externally rotated.
-        b.tr(SH_ELEV, -0.65 * s, 0.6 * s, -83.0);
-        b.tr(SH_PLANE, -0.65 * s, 0.6 * s, -50.0);
-        b.tr(SH_ROT, -0.6 * s, 0.6 * s, -85.0);
-        b.tr(EL_FLEX, -0.65 * s, 0.6 * s, 72.0);
-        b.tr(WR_FLEX, -0.13 * k, 0.14 * k, -40.0);
-        // Stride and pelvis rotation (kinematic sequence: pelvis, trunk, arm).
-        b.tr(PELVIS_YAW, -0.095 * k, 0.34 * k, 118.0);
-        b.tr(TRUNK_ROT, -0.22 * k, 0.2 * k, -30.0);
-        b.tr(TRUNK_ROT, -0.07 * k, 0.26 * k, 40.0);
-        b.tr(TRUNK_FLEX, -0.025 * k, 0.2 * k, -45.0);
-        b.tr(TRUNK_BEND, -0.05 * k, 0.24 * k, -22.0);
-        // Late cocking to maximum external rotation, then arm acceleration.
-        b.tr(SH_ROT, -0.12 * k, 0.17 * k, -80.0);
-        b.tr(SH_ROT, -0.004 * k, 0.044 * k, 140.0);
-        b.tr(SH_PLANE, -0.05 * k, 0.15 * k, 28.0);
-        b.tr(SH_ELEV, -0.03 * k, 0.15 * k, -6.0);
-        b.tr(EL_FLEX, -0.022 * k, 0.055 * k, -72.0);
-        b.tr(WR_FLEX, -0.004 * k, 0.05 * k, 65.0);
-        b.tr(EL_PRO, 0.03 * k, 0.08 * k, 60.0);
-        // Follow-through and recovery to the set position.
-        b.tr(SH_PLANE, 0.13 * k, 0.26 * k, 50.0);
-        b.tr(EL_FLEX, 0.15 * k, 0.2 * k, 25.0);
+        let k = b.time / p.intensity.max(0.05); // fast-phase duration factor
+        let s = b.time * p.duration_scale.max(0.1); // slow-phase factor
+        for (dof, mid, dur, delta) in PITCH_WINDUP {
+            b.tr(dof, mid * s, dur * s, delta);
+        }
+        for (dof, mid, dur, delta) in PITCH_FAST {
+            b.tr(dof, mid * k, dur * k, delta);
+        }
+        // Recovery to the set position.
         let rec = 0.45 + 0.5 * s;
-        for d in [
-            SH_PLANE, SH_ELEV, SH_ROT, EL_FLEX, EL_PRO, WR_FLEX, TRUNK_FLEX, TRUNK_BEND, TRUNK_ROT,
-            PELVIS_YAW,
-        ] {
+        for d in PITCH_RECOVERED {
             b.back(d, rec + 0.25 * s, 0.8 * s);
         }
         let stride = 0.6;
@@ -207,7 +269,7 @@ impl Gesture {
             Track::constant(0.0),
             Track::constant(0.0),
             Track::constant(0.0)
-                .then(Transition::centred(release_s - 0.2 * k, 0.5 * k, stride))
+                .then(Transition::centred(release_s - 0.224 * k, 0.56 * k, stride))
                 .then(Transition::centred(
                     release_s + rec + 0.25 * s,
                     1.0 * s,
@@ -226,8 +288,12 @@ impl Gesture {
             .chain(base.iter())
             .filter_map(|t| t.active_span())
             .fold(f64::NEG_INFINITY, |a, (_, e)| a.max(e));
-        let peak = b.coords[SH_ROT].transitions[2].start_s
-            + 0.5 * b.coords[SH_ROT].transitions[2].duration_s;
+        // The peak: the centre of the sharpest internal-rotation transition.
+        let peak = b.coords[SH_ROT]
+            .transitions
+            .iter()
+            .max_by(|x, y| x.peak_rate().total_cmp(&y.peak_rate()))
+            .map_or(release_s, |t| t.start_s + 0.5 * t.duration_s);
         Gesture {
             kind: GestureKind::Pitch,
             coords: b.coords,
@@ -252,16 +318,16 @@ impl Gesture {
         rest[EL_CARRY] = 10.0;
         rest[WR_FLEX] = -20.0;
         let mut b = Build::new(rest, contact_s, seed, p.variability);
-        let k = 1.0 / p.intensity.max(0.05);
-        let s = p.duration_scale.max(0.1);
+        let k = b.time / p.intensity.max(0.05);
+        let s = b.time * p.duration_scale.max(0.1);
         // Load: hands back.
         b.tr(SH_PLANE, -0.5 * s, 0.4 * s, -50.0);
         b.tr(TRUNK_ROT, -0.5 * s, 0.4 * s, -20.0);
         // Swing: pelvis, trunk, arm, wrists.
-        b.tr(PELVIS_YAW, -0.07 * k, 0.25 * k, 100.0);
-        b.tr(TRUNK_ROT, -0.04 * k, 0.16 * k, 55.0);
-        b.tr(SH_PLANE, -0.02 * k, 0.12 * k, 85.0);
-        b.tr(EL_FLEX, -0.015 * k, 0.1 * k, -85.0);
+        b.tr(PELVIS_YAW, -0.07 * k, 0.26 * k, 75.0);
+        b.tr(TRUNK_ROT, -0.04 * k, 0.16 * k, 40.0);
+        b.tr(SH_PLANE, -0.03 * k, 0.15 * k, 50.0);
+        b.tr(EL_FLEX, -0.02 * k, 0.12 * k, -60.0);
         b.tr(EL_PRO, 0.0, 0.1 * k, 70.0);
         b.tr(WR_FLEX, -0.005 * k, 0.08 * k, 50.0);
         let rec = 0.4 + 0.4 * s;
@@ -294,7 +360,7 @@ impl Gesture {
         rest[EL_FLEX] = 10.0;
         rest[EL_CARRY] = 10.0;
         let mut b = Build::new(rest, start_s, seed, p.variability);
-        let s = p.duration_scale.max(0.1) / p.intensity.max(0.05);
+        let s = b.time * p.duration_scale.max(0.1) / p.intensity.max(0.05);
         // Rates stay inside the low-range gyroscopes' ±300 °/s.
         b.tr(SH_ELEV, 0.4 * s, 0.8 * s, -82.0);
         b.tr(SH_ROT, 1.3 * s, 0.8 * s, -60.0);

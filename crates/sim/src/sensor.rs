@@ -352,11 +352,14 @@ impl std::fmt::Debug for NodeSensor {
 }
 
 /// The nominal placement of a node on a right-handed athlete's segment
-/// (node axes parallel to the segment's), before any misplacement.
+/// (node axes parallel to the segment's), before any misplacement. The
+/// hand node sits on the back of the hand over the proximal metacarpals
+/// (a third of the way from the wrist), where a fastball keeps it near
+/// 100 g, inside the ±120 g accelerometer.
 pub fn nominal_placement(node: NodeId, segment_length_m: f64) -> Placement {
     let l = segment_length_m;
     let position_m = match node {
-        NodeId::Hand => Vec3::new(-0.02, -0.5 * l, 0.0),
+        NodeId::Hand => Vec3::new(-0.02, -0.35 * l, 0.0),
         NodeId::Forearm => Vec3::new(-0.03, -0.75 * l, 0.0),
         NodeId::UpperArm => Vec3::new(0.0, -0.5 * l, 0.045),
         NodeId::Sternum => Vec3::new(0.11, 0.75 * l, 0.0),

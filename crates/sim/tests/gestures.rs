@@ -45,9 +45,32 @@ fn gestures_rest_before_and_after_and_have_their_magnitudes() {
             .fold(0.0, f64::max);
         match g.kind() {
             GestureKind::Swing => {
+                // Bat CoM ~27 m/s (sweet spot ~33 m/s, 75 mph) near
+                // contact; pelvis and torso rates of a hitter's sequence.
                 assert!(
-                    (15.0..=45.0).contains(&peak_speed),
+                    (22.0..=32.0).contains(&peak_speed),
                     "bat speed {peak_speed}"
+                );
+                let k = table.samples.iter().enumerate().fold(0, |b, (k, x)| {
+                    if x.held_speed_m_s > table.samples[b].held_speed_m_s {
+                        k
+                    } else {
+                        b
+                    }
+                });
+                let at = table.samples[k].t_s - i.peak_s;
+                assert!(at.abs() < 0.02, "bat fastest {at:+.3} s from contact");
+                let yaw_rate = |seg: usize| {
+                    table
+                        .samples
+                        .iter()
+                        .map(|x| x.segments[seg].omega_world_rad_s[1] * DEG)
+                        .fold(0.0, f64::max)
+                };
+                let (pelvis, torso) = (yaw_rate(0), yaw_rate(1));
+                assert!(
+                    (550.0..=850.0).contains(&pelvis) && (900.0..=1300.0).contains(&torso),
+                    "pelvis {pelvis:.0}, torso {torso:.0} deg/s"
                 );
                 assert!(peak_rate > 1000.0, "swing rate {peak_rate}");
             }

@@ -1,12 +1,17 @@
 //! The default fastball lands inside the college-pitcher envelope of the
-//! issue once low-passed at 20 Hz (zero-lag 2nd-order Butterworth run
-//! forward and backward, as optical labs process), with sharper raw peaks.
+//! issue (within two standard deviations of each mean) once low-passed at
+//! 20 Hz (a 2nd-order Butterworth run forward and backward: the labs'
+//! zero-lag 4th order), with sharper raw peaks; its timing (kinematic
+//! sequence, 30–50 ms arm acceleration, distraction after release), ball
+//! and hand speeds, and the nodes' sensors stay inside their ranges.
 
 use inkine_sim::body::{Anthropometrics, BspTable};
 use inkine_sim::filter::{Butterworth, derivative};
 use inkine_sim::gesture::{Gesture, GestureParams};
+use inkine_sim::math::G0;
+use inkine_sim::sensor::{NodeId, NodeKinematics, nominal_placement};
 use inkine_sim::skeleton::{Handedness, Held};
-use inkine_sim::truth::{AthleteModel, GestureTruth, TruthTable};
+use inkine_sim::truth::{AthleteModel, GestureTruth, TruthSample, TruthTable};
 use std::sync::Arc;
 
 const DEG: f64 = 180.0 / std::f64::consts::PI;
@@ -66,28 +71,49 @@ fn within(name: &str, x: f64, mean: f64, sd: f64, k: f64) {
 fn pitch_is_inside_the_college_envelope() {
     // Three pitches of a session: the seed varies rates and angles by ±3 %.
     for seed in [7, 8, 9] {
-        check_envelope(&table_seeded(Handedness::Right, seed));
+        check_envelope(&table_seeded(Handedness::Right, seed), seed);
     }
 }
 
-fn check_envelope(t: &TruthTable) {
+/// Index of the largest value.
+fn argmax(v: &[f64]) -> usize {
+    v.iter()
+        .enumerate()
+        .fold(0, |b, (i, &x)| if x > v[b] { i } else { b })
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+fn check_envelope(t: &TruthTable, seed: u64) {
     let s = &t.samples;
     let dt = 1e-3;
+    let release = t.instants.release_s.unwrap_or(0.0);
+    let time = |i: usize| s[i].t_s - release;
+    let lab = |v: &[f64]| Butterworth::lowpass(2, 20.0, 1000.0).filtfilt(v);
     let er: Vec<f64> = s
         .iter()
         .map(|x| x.angles.shoulder_external_rotation_rad * DEG)
         .collect();
-    let er_f = Butterworth::lowpass(2, 20.0, 1000.0).filtfilt(&er);
-    within("max external rotation (deg)", peak(&er_f), 169.0, 10.0, 2.0);
-    let ir = peaks(derivative(&er, dt).iter().map(|x| -x).collect());
+    within(
+        "max external rotation (deg)",
+        peak(&lab(&er)),
+        169.0,
+        10.0,
+        2.0,
+    );
+    let ir_vel: Vec<f64> = derivative(&er, dt).iter().map(|x| -x).collect();
+    let ir = peaks(ir_vel.clone());
     within("IR velocity (deg/s)", ir.filtered, 4531.0, 316.0, 2.0);
     assert!(
-        ir.raw >= 6500.0,
+        ir.raw >= 7000.0,
         "raw IR velocity {:.0} should be sharper",
         ir.raw
     );
     let el: Vec<f64> = s.iter().map(|x| x.angles.elbow_flexion_rad * DEG).collect();
-    let ext = peaks(derivative(&el, dt).iter().map(|x| -x).collect());
+    let ext_vel: Vec<f64> = derivative(&el, dt).iter().map(|x| -x).collect();
+    let ext = peaks(ext_vel.clone());
     within(
         "elbow extension velocity (deg/s)",
         ext.filtered,
@@ -95,11 +121,12 @@ fn check_envelope(t: &TruthTable) {
         239.0,
         2.0,
     );
-    let torso = peaks(
-        s.iter()
-            .map(|x| x.segments[1].omega_world_rad_s[1] * DEG)
-            .collect(),
-    );
+    assert!(ext.raw > ext.filtered);
+    let torso_vel: Vec<f64> = s
+        .iter()
+        .map(|x| x.segments[1].omega_world_rad_s[1] * DEG)
+        .collect();
+    let torso = peaks(torso_vel.clone());
     within(
         "torso rotation velocity (deg/s)",
         torso.filtered,
@@ -107,11 +134,11 @@ fn check_envelope(t: &TruthTable) {
         88.0,
         2.0,
     );
-    let pelvis = peaks(
-        s.iter()
-            .map(|x| x.segments[0].omega_world_rad_s[1] * DEG)
-            .collect(),
-    );
+    let pelvis_vel: Vec<f64> = s
+        .iter()
+        .map(|x| x.segments[0].omega_world_rad_s[1] * DEG)
+        .collect();
+    let pelvis = peaks(pelvis_vel.clone());
     within(
         "pelvis rotation velocity (deg/s)",
         pelvis.filtered,
@@ -119,61 +146,129 @@ fn check_envelope(t: &TruthTable) {
         94.0,
         2.0,
     );
-    let varus = peaks(
-        s.iter()
-            .map(|x| x.clinical.elbow_varus_moment_n_m)
-            .collect(),
-    );
+    let varus_n_m: Vec<f64> = s
+        .iter()
+        .map(|x| x.clinical.elbow_varus_moment_n_m)
+        .collect();
+    let varus = peaks(varus_n_m.clone());
     within("elbow varus moment (N m)", varus.filtered, 111.0, 20.0, 2.0);
     assert!(varus.raw > varus.filtered);
-    let irm = peaks(
-        s.iter()
-            .map(|x| x.clinical.shoulder_ir_moment_n_m)
-            .collect(),
-    );
-    within("shoulder IR moment (N m)", irm.filtered, 106.0, 19.0, 2.0);
-    // Arm acceleration (MER to release) of 30–50 ms.
-    let release = t.instants.release_s.unwrap_or(0.0);
-    let i_mer = er
+    let irm_n_m: Vec<f64> = s
         .iter()
-        .enumerate()
-        .fold(0, |b, (i, &x)| if x > er[b] { i } else { b });
-    let phase = release - s[i_mer].t_s;
+        .map(|x| x.clinical.shoulder_ir_moment_n_m)
+        .collect();
+    let irm = peaks(irm_n_m.clone());
+    within("shoulder IR moment (N m)", irm.filtered, 106.0, 19.0, 2.0);
+    assert!(irm.raw > irm.filtered);
+    // The lab's moment peaks fall in late cocking / arm acceleration.
+    for (name, v) in [("varus", &varus_n_m), ("IR moment", &irm_n_m)] {
+        let at = time(argmax(&lab(v)));
+        assert!((-0.1..=0.0).contains(&at), "{name} peaks at {at:+.3} s");
+    }
+    // Timing: the kinematic sequence pelvis, torso, elbow extension, then
+    // internal rotation peaking at release; arm acceleration (maximum
+    // external rotation to release) of 30–50 ms.
+    let (t_pelvis, t_torso, t_ext, t_ir) = (
+        time(argmax(&pelvis_vel)),
+        time(argmax(&torso_vel)),
+        time(argmax(&ext_vel)),
+        time(argmax(&ir_vel)),
+    );
     assert!(
-        (0.02..=0.06).contains(&phase),
+        t_pelvis < t_torso && t_torso < t_ext && t_ext < t_ir,
+        "sequence pelvis {t_pelvis:+.3}, torso {t_torso:+.3}, elbow {t_ext:+.3}, IR {t_ir:+.3}"
+    );
+    assert!(t_ir.abs() <= 0.01, "IR velocity peaks at {t_ir:+.3} s");
+    let phase = -time(argmax(&er));
+    assert!(
+        (0.03..=0.05).contains(&phase),
         "arm acceleration phase {phase:.3} s"
     );
-    // Ball speed near release, hand specific force of order 100 g, shoulder
-    // compression of order 1000 N after release.
-    let ball = peak(
-        &s.iter()
-            .filter(|x| x.ball_in_hand)
-            .map(|x| x.held_speed_m_s)
-            .collect::<Vec<_>>(),
+    // Ball speed 84.7 ± 4.7 mph at release, the hand nearly as fast.
+    let in_hand: Vec<&TruthSample> = s.iter().filter(|x| x.ball_in_hand).collect();
+    let ball: Vec<f64> = in_hand.iter().map(|x| x.held_speed_m_s).collect();
+    let i_ball = argmax(&ball);
+    within("ball speed (m/s)", ball[i_ball], 37.9, 2.1, 2.0);
+    assert!(
+        in_hand[i_ball].t_s > release - 0.005,
+        "ball fastest {:.3} s before release",
+        release - in_hand[i_ball].t_s
     );
-    assert!((27.0..=42.0).contains(&ball), "ball speed {ball:.1} m/s");
-    let hand_g = peak(
-        &s.iter()
-            .map(|x| {
-                let a = x.segments[4].com_acc_m_s2;
-                ((a[0]).powi(2) + (a[1] + 9.81).powi(2) + a[2].powi(2)).sqrt() / 9.81
-            })
-            .collect::<Vec<_>>(),
+    let last = in_hand[in_hand.len() - 1];
+    let hand = norm(last.segments[4].com_vel_m_s);
+    assert!(
+        hand >= 0.75 * last.held_speed_m_s,
+        "hand {hand:.1} m/s vs ball {:.1} m/s at release",
+        last.held_speed_m_s
+    );
+    // Shoulder distraction: about 1000 N after release (arm deceleration),
+    // more than at any instant before.
+    let distraction = |after: bool| {
+        peak(
+            &s.iter()
+                .filter(|x| (x.t_s >= release) == after && x.t_s < release + 0.1)
+                .map(|x| x.clinical.shoulder_compression_n)
+                .collect::<Vec<_>>(),
+        )
+    };
+    let (before, after) = (distraction(false), distraction(true));
+    eprintln!(
+        "seed {seed}: ER {:.0}°, IR {:.0} ({:.0} raw) °/s, elbow {:.0}, torso {:.0}, pelvis {:.0} °/s, \
+         varus {:.0}, IR moment {:.0} N·m, ball {:.1} m/s (hand {hand:.1}), distraction {after:.0} N after / {before:.0} N before",
+        peak(&lab(&er)),
+        ir.filtered,
+        ir.raw,
+        ext.filtered,
+        torso.filtered,
+        pelvis.filtered,
+        varus.filtered,
+        irm.filtered,
+        ball[i_ball]
     );
     assert!(
-        (60.0..=400.0).contains(&hand_g),
-        "hand specific force {hand_g:.0} g"
+        (800.0..=1600.0).contains(&after) && after > before,
+        "seed {seed}: distraction {after:.0} N after release, {before:.0} N before"
     );
-    let comp = peak(
-        &s.iter()
-            .filter(|x| (x.t_s - release).abs() < 0.05)
-            .map(|x| x.clinical.shoulder_compression_n)
-            .collect::<Vec<_>>(),
-    );
-    assert!(
-        (500.0..=2500.0).contains(&comp),
-        "compression around release {comp:.0} N"
-    );
+}
+
+/// The nodes' specific force and rate at their nominal places: inside the
+/// high-range sensors (±120 g, ±10000 °/s), the hand node under ~110 g.
+#[test]
+fn default_pitch_stays_inside_the_high_range_sensors() {
+    for seed in [7, 8, 9] {
+        let model = Arc::new(AthleteModel::new(
+            Anthropometrics::default(),
+            BspTable::DeLeva,
+            Handedness::Right,
+        ));
+        let release = 2.0;
+        let gesture = Gesture::pitch(release, &GestureParams::default(), seed);
+        for node in NodeId::ALL {
+            let seg = node.segment();
+            let place = nominal_placement(node, model.body.segment(seg).length_m);
+            let (mut f_max, mut axis_max, mut w_max) = (0.0f64, 0.0f64, 0.0f64);
+            for k in -300..=300 {
+                let kin = model.kinematics(&gesture, release + k as f64 * 1e-3);
+                let nk = NodeKinematics::from_link(&kin[seg.index()], &place, &model.gravity_m_s2);
+                f_max = f_max.max(nk.specific_force_node_m_s2.norm() / G0);
+                axis_max = axis_max.max(nk.specific_force_node_m_s2.amax() / G0);
+                w_max = w_max.max(nk.omega_node_rad_s.amax() * DEG);
+            }
+            eprintln!(
+                "seed {seed} {node:?}: |f| {f_max:.0} g, one axis {axis_max:.0} g, {w_max:.0} deg/s"
+            );
+            assert!(
+                axis_max < 115.0 && w_max < 9500.0,
+                "seed {seed} {node:?}: {axis_max:.0} g, {w_max:.0} deg/s on one axis"
+            );
+            if node == NodeId::Hand {
+                assert!(
+                    (60.0..=110.0).contains(&f_max),
+                    "seed {seed}: hand node {f_max:.0} g"
+                );
+            }
+        }
+    }
 }
 
 #[test]

@@ -85,6 +85,9 @@ pub struct PitchMetrics {
     pub ball_release_index: usize,
 }
 
+/// Shoulder abduction range where the external rotation is well defined, rad.
+const ER_DEFINED_ABDUCTION_RAD: (f64, f64) = (0.5235987755982988, 2.6179938779914944);
+
 fn argmax(values: impl Iterator<Item = f64>) -> (f64, usize) {
     values
         .enumerate()
@@ -232,14 +235,30 @@ pub fn pitch_metrics(
         .collect();
     // The difference is taken on the nearest branch, so that a series that still wraps
     // (angles not from `angle_series`) gives no spurious rate either.
+    // The rotation about the humerus is only defined with the arm away from the trunk
+    // (near 0° or 180° of abduction it is the Y-X-Y gimbal, and its rate is noise):
+    // external rotation and its rate count where abduction is within 30–150°, or
+    // everywhere if the arm never gets there.
+    let defined = |k: usize| {
+        (ER_DEFINED_ABDUCTION_RAD.0..=ER_DEFINED_ABDUCTION_RAD.1)
+            .contains(&angles[k].shoulder_abduction_rad)
+    };
+    let any_defined = (0..n).any(defined);
+    let mask = |k: usize, v: f64| {
+        if !any_defined || defined(k) {
+            v
+        } else {
+            f64::NEG_INFINITY
+        }
+    };
     let ir_velocity = (0..n).map(|k| {
         let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-        -wrap_pi(er[b] - er[a]) / ((b - a) as f64 * dt)
+        mask(k, -wrap_pi(er[b] - er[a]) / ((b - a) as f64 * dt))
     });
     let y_h = |k: usize| out.segments[ua].orientation[k] * Vector3::y();
     let z_f = |k: usize| out.segments[fa].orientation[k] * Vector3::z();
     Some(PitchMetrics {
-        max_external_rotation_rad: argmax(er.iter().copied()),
+        max_external_rotation_rad: argmax(er.iter().enumerate().map(|(k, &v)| mask(k, v))),
         peak_internal_rotation_velocity_rad_s: argmax(ir_velocity),
         peak_elbow_varus_n_m: argmax((0..n).map(|k| el.moment_world_n_m[k].dot(&z_f(k)))),
         peak_shoulder_internal_rotation_n_m: argmax(
