@@ -212,9 +212,11 @@ fn check_envelope(t: &TruthTable, seed: u64) {
         )
     };
     let (before, after) = (distraction(false), distraction(true));
+    // The envelope report (20 Hz figures, raw in parentheses): run with --nocapture.
     eprintln!(
         "seed {seed}: ER {:.0}°, IR {:.0} ({:.0} raw) °/s, elbow {:.0}, torso {:.0}, pelvis {:.0} °/s, \
-         varus {:.0}, IR moment {:.0} N·m, ball {:.1} m/s (hand {hand:.1}), distraction {after:.0} N after / {before:.0} N before",
+         varus {:.0} ({:.0} raw), IR moment {:.0} ({:.0} raw) N·m, ball {:.1} m/s (hand {hand:.1}), \
+         distraction {after:.0} N after / {before:.0} N before, arm acceleration {:.0} ms",
         peak(&lab(&er)),
         ir.filtered,
         ir.raw,
@@ -222,8 +224,11 @@ fn check_envelope(t: &TruthTable, seed: u64) {
         torso.filtered,
         pelvis.filtered,
         varus.filtered,
+        varus.raw,
         irm.filtered,
-        ball[i_ball]
+        irm.raw,
+        ball[i_ball],
+        phase * 1e3
     );
     assert!(
         (800.0..=1600.0).contains(&after) && after > before,
