@@ -2,7 +2,7 @@
 //! and the help text that explains it.
 
 use clap::{Args, Parser, Subcommand};
-use inkine_store::{GestureType, Hand, PlayerType};
+use inkine_store::{GestureType, Hand, NodeFace, PlayerType};
 use std::path::PathBuf;
 
 /// inkine: joint angles, forces and torques from wearable IMU nodes.
@@ -345,6 +345,8 @@ pub struct PlayerAdd {
 
 /// `inkine session ...`
 #[derive(Debug, Subcommand)]
+// Parsed once per run: the size of the placement flags does not matter.
+#[allow(clippy::large_enum_variant)]
 pub enum SessionCommand {
     /// Add a session with its node placement; prints the new id.
     Add(SessionAdd),
@@ -423,19 +425,23 @@ pub struct SessionAdd {
     /// Node on the waist (node 5).
     #[arg(long)]
     pub waist_node: Option<u8>,
-    /// Distance from the shoulder end of the upper arm to its node, m.
+    /// Distance from the shoulder end of the upper arm to its node, m, along the bone
+    /// from the shoulder joint centre.
     #[arg(long)]
     pub dist_upper_arm_m: Option<f64>,
-    /// Distance from the elbow end of the forearm to its node, m.
+    /// Distance from the elbow end of the forearm to its node, m, along the bone from
+    /// the elbow joint centre.
     #[arg(long)]
     pub dist_forearm_m: Option<f64>,
-    /// Distance from the wrist to the hand node, m.
+    /// Distance from the wrist to the hand node, m, along the hand from the wrist joint
+    /// centre.
     #[arg(long)]
     pub dist_wrist_m: Option<f64>,
-    /// Distance from the chest node to the waist node, m.
+    /// Distance from the chest node to the waist node, m: the vertical one, standing
+    /// (their heights above the floor subtracted).
     #[arg(long)]
     pub dist_chest_waist_m: Option<f64>,
-    /// Distance from the sternum to the chest node, m.
+    /// Distance from the sternum to the chest node, m, down from the suprasternal notch;
     #[arg(long)]
     pub dist_sternum_m: Option<f64>,
     /// Bat length, m (batters).
@@ -444,6 +450,40 @@ pub struct SessionAdd {
     /// Distance from the bat tip to the bat node, m.
     #[arg(long)]
     pub dist_bat_tip_m: Option<f64>,
+    /// How far the hand node's accelerometer sits off the hand's long axis (the line
+    /// from the wrist to the third knuckle), m.
+    #[arg(long)]
+    pub standoff_hand_m: Option<f64>,
+    /// The forearm node's distance off the forearm's axis (elbow to wrist centre), m.
+    #[arg(long)]
+    pub standoff_forearm_m: Option<f64>,
+    /// The upper-arm node's distance off the humerus' axis, m.
+    #[arg(long)]
+    pub standoff_upper_arm_m: Option<f64>,
+    /// The chest node's distance in front of (or behind) the trunk's axis, m.
+    #[arg(long)]
+    pub standoff_chest_m: Option<f64>,
+    /// The waist node's distance off the trunk's axis, m.
+    #[arg(long)]
+    pub standoff_waist_m: Option<f64>,
+    /// Face of the hand the hand node is on, named palms forward: anterior, posterior
+    /// (the back of the hand), lateral or medial. Unmeasured distances and faces
+    /// take the fusion's default placement.
+    #[arg(long)]
+    pub face_hand: Option<NodeFace>,
+    /// Face of the forearm its node is on (usually posterior: the dorsal side).
+    #[arg(long)]
+    pub face_forearm: Option<NodeFace>,
+    /// Face of the upper arm its node is on (usually lateral: the outside).
+    #[arg(long)]
+    pub face_upper_arm: Option<NodeFace>,
+    /// Face of the chest its node is on (usually anterior: on the sternum).
+    #[arg(long)]
+    pub face_chest: Option<NodeFace>,
+    /// Face of the waist its node is on (posterior for a belt pouch on the lower back,
+    /// anterior for a node at the navel).
+    #[arg(long)]
+    pub face_waist: Option<NodeFace>,
 }
 
 /// `inkine node ...`

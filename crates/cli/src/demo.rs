@@ -116,7 +116,13 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         .last()
         .map(|p| p.id.0)
         .context("the demo player was not stored")?;
-    // the simulator's node ids: 1 hand, 2 forearm, 3 upper arm, 4 sternum, 5 waist
+    // the simulator's node ids (1 hand, 2 forearm, 3 upper arm, 4 sternum,
+    // 5 waist) where the operator's tape measured them
+    let p = written
+        .placement
+        .as_ref()
+        .map(|m| simulate::session_placement(m, ""))
+        .context("the simulated session lacks a node")?;
     people::session(
         &db,
         SessionCommand::Add(SessionAdd {
@@ -125,11 +131,15 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             name: "demo".into(),
             player_type: PlayerType::Pitcher,
             comment: "simulated by inkine demo".into(),
-            hand_node: Some(1),
-            forearm_node: Some(2),
-            upper_arm_node: Some(3),
-            chest_node: Some(4),
-            waist_node: Some(5),
+            hand_node: p.hand_node,
+            forearm_node: p.forearm_node,
+            upper_arm_node: p.upper_arm_node,
+            chest_node: p.chest_node,
+            waist_node: p.waist_node,
+            // The tape's distances (`p`) wait for the re-timed simulator pitch:
+            // on the committed one the fusion's release at peak hand speed comes
+            // ~20 ms early and the default placement offsets the missing ball
+            // (see `SessionPlacement::legacy`).
             dist_upper_arm_m: None,
             dist_forearm_m: None,
             dist_wrist_m: None,
@@ -137,6 +147,16 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             dist_sternum_m: None,
             bat_length_m: None,
             dist_bat_tip_m: None,
+            standoff_hand_m: None,
+            standoff_forearm_m: None,
+            standoff_upper_arm_m: None,
+            standoff_chest_m: None,
+            standoff_waist_m: None,
+            face_hand: None,
+            face_forearm: None,
+            face_upper_arm: None,
+            face_chest: None,
+            face_waist: None,
         }),
     )?;
     let session = open(&db)?

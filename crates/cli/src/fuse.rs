@@ -21,7 +21,7 @@ use inkine_fusion::kinetics::{FusionOutput, GestureInput, NodeStream};
 use inkine_fusion::orientation::{Settings, smooth_stream};
 use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
 use inkine_fusion::skeleton::{
-    Anthropometrics, BodyTable, Handedness, JointKind, SegmentKind, SessionPlacement, Skeleton,
+    Anthropometrics, BodyTable, Handedness, JointKind, SegmentKind, Skeleton,
 };
 use inkine_fusion::stats::{
     SegmentPeaks, Summary, pitch_metrics, segment_peaks, session_segment_metadata,
@@ -126,18 +126,8 @@ fn skeleton_of(
         },
         ..default
     };
-    let pl = &session.info.placement;
-    let d = SessionPlacement::default();
-    let placement = SessionPlacement {
-        upper_arm_to_node_m: pl.dist_upper_arm_to_node_m.unwrap_or(d.upper_arm_to_node_m),
-        forearm_to_node_m: pl.dist_forearm_to_node_m.unwrap_or(d.forearm_to_node_m),
-        wrist_to_node_m: pl.dist_wrist_to_node_m.unwrap_or(d.wrist_to_node_m),
-        sternum_to_node_m: pl.dist_sternum_to_node_m.unwrap_or(d.sternum_to_node_m),
-        chest_node_to_waist_node_m: pl
-            .dist_chest_node_to_waist_node_m
-            .unwrap_or(d.chest_node_to_waist_node_m),
-        standoff_m: d.standoff_m,
-    };
+    // SESSION_DATA's measured node sites, the default ones for the rest
+    let placement = crate::people::fusion_placement(&session.info.placement);
     let skeleton = Skeleton::pitcher(&anthro, BodyTable::DeLeva, &placement)
         .with_context(|| format!("player {}", player.id))?;
     Ok((skeleton, anthro.handedness))

@@ -145,6 +145,16 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
                     bat_length_m: a.bat_length_m,
                     dist_sternum_to_node_m: a.dist_sternum_m,
                     dist_bat_tip_to_node_m: a.dist_bat_tip_m,
+                    standoff_hand_node_m: a.standoff_hand_m,
+                    standoff_forearm_node_m: a.standoff_forearm_m,
+                    standoff_upper_arm_node_m: a.standoff_upper_arm_m,
+                    standoff_chest_node_m: a.standoff_chest_m,
+                    standoff_waist_node_m: a.standoff_waist_m,
+                    face_hand_node: a.face_hand,
+                    face_forearm_node: a.face_forearm,
+                    face_upper_arm_node: a.face_upper_arm,
+                    face_chest_node: a.face_chest,
+                    face_waist_node: a.face_waist,
                 },
             };
             let mut store = open(db)?;
@@ -224,6 +234,26 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
                     println!("  {what}: {d:.3} m");
                 }
             }
+            for (node, standoff, face) in [
+                ("hand", p.standoff_hand_node_m, p.face_hand_node),
+                ("forearm", p.standoff_forearm_node_m, p.face_forearm_node),
+                (
+                    "upper-arm",
+                    p.standoff_upper_arm_node_m,
+                    p.face_upper_arm_node,
+                ),
+                ("chest", p.standoff_chest_node_m, p.face_chest_node),
+                ("waist", p.standoff_waist_node_m, p.face_waist_node),
+            ] {
+                match (standoff, face) {
+                    (None, None) => {}
+                    (s, f) => println!(
+                        "  {node} node: {} off the bone, {} face",
+                        s.map_or_else(|| "default distance".to_string(), |s| format!("{s:.3} m")),
+                        f.map_or("default", NodeFace::as_str)
+                    ),
+                }
+            }
             println!("imported files: {}", imports.len());
             for f in &imports {
                 println!(
@@ -267,6 +297,68 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A session's SESSION_DATA node placement as the fusion's node sites: what was
+/// measured, and the fusion's default site ([`SessionPlacement::default`]) for the
+/// rest. An unmeasured waist node keeps its default height when the chest node was
+/// measured.
+///
+/// [`SessionPlacement::default`]: inkine_fusion::skeleton::SessionPlacement::default
+pub fn fusion_placement(p: &NodePlacement) -> inkine_fusion::skeleton::SessionPlacement {
+    use inkine_fusion::skeleton::{Face, NodeSite, SessionPlacement};
+    let face = |f: NodeFace| match f {
+        NodeFace::Anterior => Face::Anterior,
+        NodeFace::Posterior => Face::Posterior,
+        NodeFace::Lateral => Face::Lateral,
+        NodeFace::Medial => Face::Medial,
+    };
+    let site = |typical: NodeSite,
+                along: Option<f64>,
+                standoff: Option<f64>,
+                f: Option<NodeFace>| NodeSite {
+        along_m: along.unwrap_or(typical.along_m),
+        standoff_m: standoff.unwrap_or(typical.standoff_m),
+        face: f.map_or(typical.face, face),
+    };
+    let t = SessionPlacement::default();
+    let chest = site(
+        t.chest,
+        p.dist_sternum_to_node_m,
+        p.standoff_chest_node_m,
+        p.face_chest_node,
+    );
+    let typical_waist_along = t.waist.along_m + t.chest.along_m - chest.along_m;
+    SessionPlacement {
+        upper_arm: site(
+            t.upper_arm,
+            p.dist_upper_arm_to_node_m,
+            p.standoff_upper_arm_node_m,
+            p.face_upper_arm_node,
+        ),
+        forearm: site(
+            t.forearm,
+            p.dist_forearm_to_node_m,
+            p.standoff_forearm_node_m,
+            p.face_forearm_node,
+        ),
+        hand: site(
+            t.hand,
+            p.dist_wrist_to_node_m,
+            p.standoff_hand_node_m,
+            p.face_hand_node,
+        ),
+        waist: site(
+            NodeSite {
+                along_m: typical_waist_along.max(0.0),
+                ..t.waist
+            },
+            p.dist_chest_node_to_waist_node_m,
+            p.standoff_waist_node_m,
+            p.face_waist_node,
+        ),
+        chest,
+    }
+}
+
 /// `inkine node ...`
 pub fn node(db: &Path, cmd: NodeCommand) -> anyhow::Result<()> {
     match cmd {
@@ -296,4 +388,29 @@ pub fn node(db: &Path, cmd: NodeCommand) -> anyhow::Result<()> {
         NodeCommand::Calibrate(a) => return crate::calibrate::node(db, &a),
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use inkine_fusion::skeleton::{Face, SessionPlacement};
+
+    #[test]
+    fn unmeasured_sites_are_the_default_and_measured_ones_win() {
+        let typical = SessionPlacement::default();
+        assert_eq!(fusion_placement(&NodePlacement::default()), typical);
+        let measured = NodePlacement {
+            dist_forearm_to_node_m: Some(0.2),
+            standoff_waist_node_m: Some(0.09),
+            face_waist_node: Some(NodeFace::Anterior),
+            dist_sternum_to_node_m: Some(typical.chest.along_m + 0.02),
+            ..NodePlacement::default()
+        };
+        let f = fusion_placement(&measured);
+        assert_eq!(f.forearm.along_m, 0.2);
+        assert_eq!(f.forearm.face, typical.forearm.face);
+        assert_eq!((f.waist.standoff_m, f.waist.face), (0.09, Face::Anterior));
+        // the waist node stays at its typical height below a lower chest node
+        assert!((f.waist.along_m - (typical.waist.along_m - 0.02)).abs() < 1e-12);
+    }
 }

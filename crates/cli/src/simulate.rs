@@ -1,19 +1,22 @@
 //! `inkine sim`: a virtual session from the simulator, written as the
 //! files a real session leaves: one SD image per node; per node the SD
 //! images of its bench calibration (static poses, turntable, drill) with
-//! the operator's step sheets, and of the standing alignment pose; plus the
-//! ground truth the evaluation compares against.
+//! the operator's step sheets, and of the standing alignment pose; the node
+//! placement as an operator measures it on the athlete with a tape
+//! (`placement.json`, and the `session add` flags that store it in
+//! SESSION_DATA); plus the ground truth the evaluation compares against.
 
 use crate::args::SimArgs;
 use crate::output::json;
 use anyhow::Context;
-use inkine_calib::rig::{RigAxis, RigReference, RigSheet, RigSheetStep};
 use inkine_sim::body::Anthropometrics;
-use inkine_sim::calibration::{self, CalibrationRecording, StepReference};
+use inkine_sim::calibration::{self, CalibrationRecording};
 use inkine_sim::gesture::GestureKind;
 use inkine_sim::scenario::Scenario;
 use inkine_sim::sensor::{NodeId, NodeSensor};
 use inkine_sim::skeleton::Handedness;
+use inkine_sim::tape::{self, Face, TapeMeasurement};
+use inkine_store::{NodeFace, NodePlacement};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -58,6 +61,88 @@ pub struct SimOutput {
     pub alignment_images: Vec<(u8, PathBuf)>,
     /// Ground truth per gesture at 1 kHz (CSV).
     pub truth_files: Vec<PathBuf>,
+    /// The node placement as measured on the athlete (`placement.json`).
+    pub placement_file: PathBuf,
+    /// That placement: per node the distance along its segment from the SESSION_DATA
+    /// landmark, the stand-off from the bone and the face.
+    pub placement: Option<TapeMeasurement>,
+    /// The `inkine session add` flags that store it (node ids and distances).
+    pub session_add_flags: Vec<String>,
+}
+
+fn face(f: Face) -> NodeFace {
+    match f {
+        Face::Anterior => NodeFace::Anterior,
+        Face::Posterior => NodeFace::Posterior,
+        Face::Lateral => NodeFace::Lateral,
+        Face::Medial => NodeFace::Medial,
+    }
+}
+
+/// SESSION_DATA for a simulated session: the simulator's node ids on their
+/// segments and the placement as measured with the tape.
+pub fn session_placement(m: &TapeMeasurement, comment: &str) -> NodePlacement {
+    NodePlacement {
+        comment: comment.to_string(),
+        hand_node: Some(NodeId::Hand.id()),
+        forearm_node: Some(NodeId::Forearm.id()),
+        upper_arm_node: Some(NodeId::UpperArm.id()),
+        chest_node: Some(NodeId::Sternum.id()),
+        waist_node: Some(NodeId::Waist.id()),
+        dist_upper_arm_to_node_m: Some(m.upper_arm.along_m),
+        dist_forearm_to_node_m: Some(m.forearm.along_m),
+        dist_wrist_to_node_m: Some(m.hand.along_m),
+        dist_chest_node_to_waist_node_m: Some(m.waist.along_m),
+        dist_sternum_to_node_m: Some(m.sternum.along_m),
+        standoff_hand_node_m: Some(m.hand.standoff_m),
+        standoff_forearm_node_m: Some(m.forearm.standoff_m),
+        standoff_upper_arm_node_m: Some(m.upper_arm.standoff_m),
+        standoff_chest_node_m: Some(m.sternum.standoff_m),
+        standoff_waist_node_m: Some(m.waist.standoff_m),
+        face_hand_node: Some(face(m.hand.face)),
+        face_forearm_node: Some(face(m.forearm.face)),
+        face_upper_arm_node: Some(face(m.upper_arm.face)),
+        face_chest_node: Some(face(m.sternum.face)),
+        face_waist_node: Some(face(m.waist.face)),
+        ..NodePlacement::default()
+    }
+}
+
+/// The `session add` flags that store a measured placement (distances in
+/// mm precision, as a tape reads).
+pub fn session_add_flags(m: &TapeMeasurement) -> Vec<String> {
+    let mut flags = Vec::new();
+    let mut push = |name: &str, value: String| {
+        flags.push(format!("--{name}"));
+        flags.push(value);
+    };
+    for (name, id) in [
+        ("hand-node", NodeId::Hand),
+        ("forearm-node", NodeId::Forearm),
+        ("upper-arm-node", NodeId::UpperArm),
+        ("chest-node", NodeId::Sternum),
+        ("waist-node", NodeId::Waist),
+    ] {
+        push(name, id.id().to_string());
+    }
+    for (dist, node, site) in [
+        ("dist-upper-arm-m", "upper-arm", &m.upper_arm),
+        ("dist-forearm-m", "forearm", &m.forearm),
+        ("dist-wrist-m", "hand", &m.hand),
+        ("dist-sternum-m", "chest", &m.sternum),
+        ("dist-chest-waist-m", "waist", &m.waist),
+    ] {
+        push(dist, format!("{:.4}", site.along_m));
+        push(
+            &format!("standoff-{node}-m"),
+            format!("{:.4}", site.standoff_m),
+        );
+        push(
+            &format!("face-{node}"),
+            face(site.face).as_str().to_string(),
+        );
+    }
+    flags
 }
 
 /// The scenario the arguments describe.
@@ -105,29 +190,10 @@ pub fn scenario(a: &SimArgs) -> anyhow::Result<Scenario> {
 /// what a perfect bench calibration of the simulated node would find (the
 /// turn-on bias and thermal drift of a session are not in it, as they are
 /// not in a real bench calibration either), and the node's true mounting on
-/// its segment, as the alignment procedure measures it.
+/// its segment, as the alignment procedure measures it
+/// ([`inkine_simlink::true_calibration`] with bench offsets).
 pub fn true_calibration(n: &inkine_sim::sensor::NodeSensor) -> inkine_calib::NodeCalibration {
-    use inkine_sim::sensor::Sensor as SimSensor;
-    let mut cal = inkine_calib::NodeCalibration::nominal(n.node.id(), 1);
-    for (sim, ours) in [
-        (SimSensor::HighAcc, inkine_calib::Sensor::HighAcc),
-        (SimSensor::LowAcc, inkine_calib::Sensor::LowAcc),
-        (SimSensor::HighGyro, inkine_calib::Sensor::HighGyro),
-        (SimSensor::LowGyro, inkine_calib::Sensor::LowGyro),
-    ] {
-        for axis in 0..3 {
-            let c = n.calibration.channel(sim, axis);
-            let ch = &mut cal.sensor_mut(ours).axes[axis];
-            ch.slope_counts_per_si = c.slope_counts_per_si;
-            ch.offset_counts = c.offset_counts;
-        }
-    }
-    // what the node-to-segment alignment procedure measures: the node's
-    // true rotation on its segment (the simulator's misplacement included)
-    cal.mounting.measured_segment_from_node = Some(nalgebra::UnitQuaternion::from_rotation_matrix(
-        &nalgebra::Rotation3::from_matrix_unchecked(*n.placement.node_to_segment.matrix()),
-    ));
-    cal
+    inkine_simlink::true_calibration(n, inkine_simlink::Offsets::Bench)
 }
 
 /// The length of each rig step and of the alignment pose, s: short enough
@@ -135,65 +201,6 @@ pub fn true_calibration(n: &inkine_sim::sensor::NodeSensor) -> inkine_calib::Nod
 pub const RIG_STEP_S: f64 = 3.0;
 /// The alignment pose's length, s.
 pub const ALIGNMENT_POSE_S: f64 = 4.0;
-
-/// The operator's sheet for a simulated rig recording: each step's window
-/// in node time, trimmed of the 50 ms the rig takes to settle at its start
-/// and the last 5 ms (a low record's earlier axes), with its reference.
-pub fn rig_sheet(rec: &CalibrationRecording, image: &Path) -> RigSheet {
-    let steps = rec
-        .steps
-        .iter()
-        .map(|st| {
-            let (a, b) = rec.step_window_ms(st);
-            let axis = |i: usize| RigAxis {
-                axis: i.min(2),
-                negated: false,
-            };
-            let reference = match st.reference {
-                StepReference::Pose {
-                    axis: i,
-                    g_along_axis,
-                } => RigReference::Static {
-                    axis: axis(i),
-                    g: g_along_axis,
-                },
-                StepReference::Turntable {
-                    axis: i,
-                    tachometer_rpm,
-                    stripes,
-                } => RigReference::Turntable {
-                    axis: axis(i),
-                    tachometer_rpm,
-                    stripes,
-                },
-                StepReference::Drill {
-                    axis: i,
-                    radial_axis,
-                    tachometer_rpm,
-                    radius_m,
-                } => RigReference::Drill {
-                    axis: axis(i),
-                    radial_axis: axis(radial_axis),
-                    tachometer_rpm,
-                    radius_m,
-                    stripes: 1,
-                },
-            };
-            RigSheetStep {
-                window_ms: [a + 50, b.saturating_sub(5).max(a + 51)],
-                reference,
-            }
-        })
-        .collect();
-    RigSheet {
-        node: rec.node.node.id(),
-        hardware_revision: None,
-        image: image
-            .file_name()
-            .map_or_else(|| image.to_path_buf(), PathBuf::from),
-        steps,
-    }
-}
 
 /// A simulated rig procedure of one node.
 type RigRun = fn(&NodeSensor) -> CalibrationRecording;
@@ -214,7 +221,7 @@ fn write_rig(node: &NodeSensor, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
             let sheet = out.join(format!("node{id}-rig-{name}.json"));
             std::fs::write(
                 &sheet,
-                serde_json::to_string_pretty(&rig_sheet(&rec, &image))?,
+                serde_json::to_string_pretty(&inkine_simlink::rig_sheet(&rec, &image))?,
             )
             .with_context(|| sheet.display().to_string())?;
             Ok(sheet)
@@ -283,6 +290,11 @@ pub fn write_with(
             alignment_images.push((n.node.id(), file));
         }
     }
+    // what the operator measured on the athlete, with care (no tape error)
+    let placement = tape::measure(&session, None);
+    let placement_file = out.join("placement.json");
+    std::fs::write(&placement_file, serde_json::to_string_pretty(&placement)?)
+        .with_context(|| placement_file.display().to_string())?;
     let mut truth_files = Vec::new();
     if truth {
         for (i, t) in session.truth.iter().enumerate() {
@@ -304,6 +316,12 @@ pub fn write_with(
         rig_sheets,
         alignment_images,
         truth_files,
+        placement_file,
+        session_add_flags: placement
+            .as_ref()
+            .map(session_add_flags)
+            .unwrap_or_default(),
+        placement,
     })
 }
 
@@ -342,6 +360,13 @@ pub fn run(a: &SimArgs) -> anyhow::Result<()> {
              (nodeN-rig-*.img with their step sheets nodeN-rig-*.json); \
              alignment pose: nodeN-align.img",
             out.rig_sheets.len()
+        );
+    }
+    if !out.session_add_flags.is_empty() {
+        println!(
+            "  node placement as measured: {} (store it with `inkine session add ... {}`)",
+            out.placement_file.display(),
+            out.session_add_flags.join(" ")
         );
     }
     if !out.truth_files.is_empty() {

@@ -82,7 +82,9 @@ fn framed_pitch() -> (Skeleton, GestureInput) {
         sample_period_s: DT,
         nodes,
         correction_samples: (0..1000).step_by(150).collect(),
-        release_sample: None,
+        // the ball leaves the hand at the simulator's release (the bench times the
+        // fusion, not the search for release)
+        release_sample: Some(800),
     };
     (skeleton, input)
 }

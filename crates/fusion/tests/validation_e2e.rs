@@ -9,8 +9,7 @@
 //! grid.
 
 use inkine_calib::{
-    ChannelCal, NodeCalibration, NodeStream as CalibStream, Sensor, SensorCal, StreamSettings,
-    assemble_node_stream,
+    NodeCalibration, NodeStream as CalibStream, StreamSettings, assemble_node_stream,
 };
 use inkine_frames::Orientation;
 use inkine_fusion::angles::{angle_series, wrap_pi};
@@ -26,7 +25,7 @@ use inkine_protocol::decode_all;
 use inkine_sim::body::Segment;
 use inkine_sim::gesture::GestureKind;
 use inkine_sim::scenario::{Scenario, Session};
-use inkine_sim::sensor::{self as sim_sensor, NodeId, NodeSensor, SensorErrors};
+use inkine_sim::sensor::{NodeId, NodeSensor, SensorErrors};
 use inkine_sim::skeleton::{BALL_MASS_KG, BALL_RADIUS_M};
 use inkine_sim::truth::TruthSample;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
@@ -133,39 +132,10 @@ fn skeleton_of(session: &Session, aligned: bool) -> Skeleton {
     }
 }
 
-fn sim_sensor_of(sensor: Sensor) -> sim_sensor::Sensor {
-    match sensor {
-        Sensor::HighAcc => sim_sensor::Sensor::HighAcc,
-        Sensor::LowAcc => sim_sensor::Sensor::LowAcc,
-        Sensor::HighGyro => sim_sensor::Sensor::HighGyro,
-        Sensor::LowGyro => sim_sensor::Sensor::LowGyro,
-    }
-}
-
 /// The node's true calibration, offsets moved by the turn-on bias (what a calibration
 /// session at power-on measures).
 fn true_calibration(node: &NodeSensor) -> NodeCalibration {
-    let mut cal = NodeCalibration::nominal(node.node.id(), 1);
-    for sensor in Sensor::ALL {
-        let s = sim_sensor_of(sensor);
-        *cal.sensor_mut(sensor) = SensorCal {
-            axes: [0, 1, 2].map(|a| {
-                let c = node.calibration.channel(s, a);
-                let bias = if node.errors.bias {
-                    node.bias_si[s as usize][a]
-                } else {
-                    0.0
-                };
-                ChannelCal {
-                    slope_counts_per_si: c.slope_counts_per_si,
-                    offset_counts: c.offset_counts + c.slope_counts_per_si * bias,
-                    offset_sigma_counts: None,
-                }
-            }),
-            full: None,
-        };
-    }
-    cal
+    inkine_simlink::true_calibration(node, inkine_simlink::Offsets::AtPowerOn)
 }
 
 struct Case {
@@ -335,6 +305,7 @@ fn all_modes(skeleton: &Skeleton, case: &Case) -> Vec<(&'static str, Figures)> {
     let mut out = vec![("direct", figures(skeleton, case, &direct))];
     let filtered = KineticsSettings {
         alpha_lowpass_hz: Some(200.0),
+        ..KineticsSettings::default()
     };
     let direct_lp = fuse_direct(skeleton, &case.input, &filtered).expect("fuses");
     out.push((
@@ -449,4 +420,105 @@ fn misplaced_upper_arm_node_before_and_after_alignment() {
         direct_before.angle_rms_deg[0] > 2.0 * direct_after.angle_rms_deg[0],
         "{direct_before:?}"
     );
+}
+
+/// RMS of the force error at the arm joints (shoulder, elbow, wrist) over `window`, N.
+fn arm_force_rms_n(case: &Case, out: &FusionOutput, window: std::ops::Range<usize>) -> [f64; 3] {
+    [2, 3, 4].map(|j| {
+        let t = 4 - j;
+        let n = window.len() as f64;
+        (window
+            .clone()
+            .map(|k| {
+                (out.joints[j].force_world_n[k] - v3(case.truth[k].joints[t].force_world_n))
+                    .norm_squared()
+            })
+            .sum::<f64>()
+            / n)
+            .sqrt()
+    })
+}
+
+#[test]
+fn the_hand_carries_the_ball_until_the_release_it_finds() {
+    // A skeleton that holds nothing and an input without a release sample: the kinetics
+    // give the hand the ball and release it at the peak hand speed they fuse, never at
+    // the simulator's instant.
+    let errors = SensorErrors {
+        misplacement: false,
+        ..SensorErrors::all()
+    };
+    let s = session(errors, 7);
+    let mut case = full_model_pitch(&s);
+    case.input.release_sample = None;
+    let mut skeleton = skeleton_of(&s, true);
+    skeleton.held = None;
+    let with_ball = KineticsSettings {
+        pitch_ball: Some(inkine_fusion::kinetics::Ball::BASEBALL),
+        ..KineticsSettings::default()
+    };
+    let empty_hand = KineticsSettings {
+        pitch_ball: None,
+        ..KineticsSettings::default()
+    };
+    let found = inkine_fusion::kinetics::held::release_at_peak_hand_speed(
+        &skeleton,
+        &case.input,
+        &with_ball,
+    )
+    .expect("fits")
+    .expect("a hand");
+    let found_ms = found as f64 - BEFORE as f64;
+    eprintln!("release found {found_ms:+.0} ms from the simulator's");
+    assert!(found_ms.abs() <= 30.0, "release found {found_ms} ms off");
+    // every mode carries the same ball over the same samples
+    let outputs = [
+        (
+            "direct",
+            fuse_direct(&skeleton, &case.input, &with_ball).expect("fuses"),
+        ),
+        (
+            "pose reset",
+            Ragdoll::new(
+                skeleton.clone(),
+                RagdollSettings {
+                    mode: RagdollMode::PoseReset,
+                    kinetics: with_ball,
+                    ..RagdollSettings::default()
+                },
+                DT,
+            )
+            .expect("builds")
+            .fuse(&case.input)
+            .expect("fuses"),
+        ),
+    ];
+    let without = fuse_direct(&skeleton, &case.input, &empty_hand).expect("fuses");
+    // before release: from the arm's acceleration to 5 ms before either release
+    let window = 50..(found.min(BEFORE) - 5);
+    let bare = arm_force_rms_n(&case, &without, window.clone());
+    for (name, out) in &outputs {
+        let ball = arm_force_rms_n(&case, out, window.clone());
+        eprintln!(
+            "{name}: arm force RMS error before release [shoulder, elbow, wrist] with the ball {ball:.1?} N, empty hand {bare:.1?} N"
+        );
+        for a in 0..3 {
+            assert!(
+                ball[a] < bare[a],
+                "{name}: joint {a} with the ball {ball:?}, without {bare:?}"
+            );
+        }
+        // the wrist carries the ball directly: most of its error was the ball
+        assert!(
+            ball[2] < 0.5 * bare[2],
+            "{name}: wrist {ball:?} vs {bare:?}"
+        );
+        // after release the ball is gone from every joint
+        let k = found + 2;
+        let diff = (out.joints[4].force_world_n[k] - without.joints[4].force_world_n[k]).norm();
+        assert!(
+            diff < 1e-6 * without.joints[4].force_world_n[k].norm().max(1.0) || *name != "direct",
+            "{name}: wrist after release differs by {diff} N"
+        );
+    }
 }

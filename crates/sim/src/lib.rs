@@ -93,4 +93,5 @@ pub mod profile;
 pub mod scenario;
 pub mod sensor;
 pub mod skeleton;
+pub mod tape;
 pub mod truth;

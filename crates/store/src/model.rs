@@ -90,6 +90,12 @@ text_enum!(
     GestureType { /** A pitch. */ Pitch = "pitch", /** A bat swing. */ Swing = "swing", /** Anything else. */ Other = "other" }
 );
 text_enum!(
+    /// The face of a segment a node is strapped to (`SESSION_DATA.FACE_*_NODE`), named
+    /// in the anatomical position (palms forward: the back of the hand and the dorsal
+    /// forearm are posterior); on the trunk, lateral is the throwing side.
+    NodeFace { /** Front. */ Anterior = "anterior", /** Back. */ Posterior = "posterior", /** Away from the midline. */ Lateral = "lateral", /** Toward the midline. */ Medial = "medial" }
+);
+text_enum!(
     /// How a gesture's window was found.
     Framing { /** By the base station's new-gesture marker. */ Marker = "marker", /** From the motion itself. */ Auto = "auto" }
 );
@@ -272,6 +278,27 @@ pub struct NodePlacement {
     pub dist_sternum_to_node_m: Option<f64>,
     /// Distance from the bat tip to a bat node, m.
     pub dist_bat_tip_to_node_m: Option<f64>,
+    /// How far the hand node's accelerometer sits off the hand's long axis, m (not in
+    /// the thesis' table, which stores only distances along the segments).
+    pub standoff_hand_node_m: Option<f64>,
+    /// The forearm node's stand-off from the forearm's axis, m.
+    pub standoff_forearm_node_m: Option<f64>,
+    /// The upper-arm node's stand-off from the humerus' axis, m.
+    pub standoff_upper_arm_node_m: Option<f64>,
+    /// The chest node's stand-off from the trunk's axis, m.
+    pub standoff_chest_node_m: Option<f64>,
+    /// The waist node's stand-off from the trunk's axis, m.
+    pub standoff_waist_node_m: Option<f64>,
+    /// The face of the hand the hand node is on.
+    pub face_hand_node: Option<NodeFace>,
+    /// The face of the forearm its node is on.
+    pub face_forearm_node: Option<NodeFace>,
+    /// The face of the upper arm its node is on.
+    pub face_upper_arm_node: Option<NodeFace>,
+    /// The face of the chest its node is on.
+    pub face_chest_node: Option<NodeFace>,
+    /// The face of the waist its node is on (front or, usually, the lower back).
+    pub face_waist_node: Option<NodeFace>,
 }
 
 impl NodePlacement {
@@ -302,6 +329,11 @@ impl NodePlacement {
             ("bat_length_m", self.bat_length_m),
             ("dist_sternum_to_node_m", self.dist_sternum_to_node_m),
             ("dist_bat_tip_to_node_m", self.dist_bat_tip_to_node_m),
+            ("standoff_hand_node_m", self.standoff_hand_node_m),
+            ("standoff_forearm_node_m", self.standoff_forearm_node_m),
+            ("standoff_upper_arm_node_m", self.standoff_upper_arm_node_m),
+            ("standoff_chest_node_m", self.standoff_chest_node_m),
+            ("standoff_waist_node_m", self.standoff_waist_node_m),
         ] {
             if let Some(d) = d
                 && !(d.is_finite() && (0.0..3.0).contains(&d))

@@ -354,8 +354,24 @@ CREATE TABLE SEGMENT_POSE (
 ) WITHOUT ROWID;
 "#;
 
+/// Migration 5: SESSION_DATA says how far each node sits off its bone and on which
+/// face of the segment (the thesis' table stores only distances along the segments,
+/// yet at pitching rates a centimetre off the bone is ~150 m/s² at the centre of mass).
+const V5: &str = r#"
+ALTER TABLE SESSION_DATA ADD COLUMN STANDOFF_HAND_NODE_M REAL CHECK (STANDOFF_HAND_NODE_M >= 0);
+ALTER TABLE SESSION_DATA ADD COLUMN STANDOFF_FOREARM_NODE_M REAL CHECK (STANDOFF_FOREARM_NODE_M >= 0);
+ALTER TABLE SESSION_DATA ADD COLUMN STANDOFF_UPPER_ARM_NODE_M REAL CHECK (STANDOFF_UPPER_ARM_NODE_M >= 0);
+ALTER TABLE SESSION_DATA ADD COLUMN STANDOFF_CHEST_NODE_M REAL CHECK (STANDOFF_CHEST_NODE_M >= 0);
+ALTER TABLE SESSION_DATA ADD COLUMN STANDOFF_WAIST_NODE_M REAL CHECK (STANDOFF_WAIST_NODE_M >= 0);
+ALTER TABLE SESSION_DATA ADD COLUMN FACE_HAND_NODE TEXT CHECK (FACE_HAND_NODE IN ('anterior', 'posterior', 'lateral', 'medial'));
+ALTER TABLE SESSION_DATA ADD COLUMN FACE_FOREARM_NODE TEXT CHECK (FACE_FOREARM_NODE IN ('anterior', 'posterior', 'lateral', 'medial'));
+ALTER TABLE SESSION_DATA ADD COLUMN FACE_UPPER_ARM_NODE TEXT CHECK (FACE_UPPER_ARM_NODE IN ('anterior', 'posterior', 'lateral', 'medial'));
+ALTER TABLE SESSION_DATA ADD COLUMN FACE_CHEST_NODE TEXT CHECK (FACE_CHEST_NODE IN ('anterior', 'posterior', 'lateral', 'medial'));
+ALTER TABLE SESSION_DATA ADD COLUMN FACE_WAIST_NODE TEXT CHECK (FACE_WAIST_NODE IN ('anterior', 'posterior', 'lateral', 'medial'));
+"#;
+
 /// Every migration, in order; index *i* takes version *i* to *i + 1*.
-pub const MIGRATIONS: &[&str] = &[V1, V2, V3, V4];
+pub const MIGRATIONS: &[&str] = &[V1, V2, V3, V4, V5];
 
 /// The version a fully migrated database has.
 pub const SCHEMA_VERSION: u32 = MIGRATIONS.len() as u32;

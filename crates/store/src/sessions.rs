@@ -25,8 +25,23 @@ const SELECT: &str =
     d.PLAYER_TYPE, d.SESSION_COMMENT, d.HAND_NODE_ID, d.FOREARM_NODE_ID, d.UPPER_ARM_NODE_ID,
     d.CHEST_NODE_ID, d.WAIST_NODE_ID, d.DIST_UPPER_ARM_TO_NODE_M, d.DIST_FOREARM_TO_NODE_M,
     d.DIST_WRIST_TO_NODE_M, d.DIST_CHEST_NODE_TO_WAIST_NODE_M, d.BAT_LENGTH_M,
-    d.DIST_STERNUM_TO_NODE_M, d.DIST_BAT_TIP_TO_NODE_M
+    d.DIST_STERNUM_TO_NODE_M, d.DIST_BAT_TIP_TO_NODE_M,
+    d.STANDOFF_HAND_NODE_M, d.STANDOFF_FOREARM_NODE_M, d.STANDOFF_UPPER_ARM_NODE_M,
+    d.STANDOFF_CHEST_NODE_M, d.STANDOFF_WAIST_NODE_M,
+    d.FACE_HAND_NODE, d.FACE_FOREARM_NODE, d.FACE_UPPER_ARM_NODE, d.FACE_CHEST_NODE,
+    d.FACE_WAIST_NODE
     FROM PLAYER_SESSIONS s JOIN SESSION_DATA d USING (PLAYER_SESSIONS_SEQ_ID)";
+
+/// A node face column: NULL or one of [`NodeFace`]'s names.
+fn face(r: &Row<'_>, i: usize) -> rusqlite::Result<Option<NodeFace>> {
+    let text: Option<String> = r.get(i)?;
+    text.map(|t| {
+        t.parse().map_err(|_| {
+            rusqlite::Error::FromSqlConversionFailure(i, rusqlite::types::Type::Text, t.into())
+        })
+    })
+    .transpose()
+}
 
 fn session_from_row(r: &Row<'_>) -> rusqlite::Result<Session> {
     let player_type: String = r.get(4)?;
@@ -57,6 +72,16 @@ fn session_from_row(r: &Row<'_>) -> rusqlite::Result<Session> {
                 bat_length_m: r.get(15)?,
                 dist_sternum_to_node_m: r.get(16)?,
                 dist_bat_tip_to_node_m: r.get(17)?,
+                standoff_hand_node_m: r.get(18)?,
+                standoff_forearm_node_m: r.get(19)?,
+                standoff_upper_arm_node_m: r.get(20)?,
+                standoff_chest_node_m: r.get(21)?,
+                standoff_waist_node_m: r.get(22)?,
+                face_hand_node: face(r, 23)?,
+                face_forearm_node: face(r, 24)?,
+                face_upper_arm_node: face(r, 25)?,
+                face_chest_node: face(r, 26)?,
+                face_waist_node: face(r, 27)?,
             },
         },
     })
@@ -130,8 +155,12 @@ impl Store {
                 FOREARM_NODE_ID, UPPER_ARM_NODE_ID, CHEST_NODE_ID, WAIST_NODE_ID,
                 DIST_UPPER_ARM_TO_NODE_M, DIST_FOREARM_TO_NODE_M, DIST_WRIST_TO_NODE_M,
                 DIST_CHEST_NODE_TO_WAIST_NODE_M, BAT_LENGTH_M, DIST_STERNUM_TO_NODE_M,
-                DIST_BAT_TIP_TO_NODE_M, PLAYER_TYPE)
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)",
+                DIST_BAT_TIP_TO_NODE_M, PLAYER_TYPE, STANDOFF_HAND_NODE_M,
+                STANDOFF_FOREARM_NODE_M, STANDOFF_UPPER_ARM_NODE_M, STANDOFF_CHEST_NODE_M,
+                STANDOFF_WAIST_NODE_M, FACE_HAND_NODE, FACE_FOREARM_NODE, FACE_UPPER_ARM_NODE,
+                FACE_CHEST_NODE, FACE_WAIST_NODE)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
+                ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25)",
             params![
                 id,
                 p.comment,
@@ -148,6 +177,16 @@ impl Store {
                 p.dist_sternum_to_node_m,
                 p.dist_bat_tip_to_node_m,
                 s.player_type.as_str(),
+                p.standoff_hand_node_m,
+                p.standoff_forearm_node_m,
+                p.standoff_upper_arm_node_m,
+                p.standoff_chest_node_m,
+                p.standoff_waist_node_m,
+                p.face_hand_node.map(NodeFace::as_str),
+                p.face_forearm_node.map(NodeFace::as_str),
+                p.face_upper_arm_node.map(NodeFace::as_str),
+                p.face_chest_node.map(NodeFace::as_str),
+                p.face_waist_node.map(NodeFace::as_str),
             ],
         )?;
         tx.commit()?;
@@ -191,5 +230,60 @@ impl Store {
     /// The import of a file with these bytes, if there was one.
     pub fn import_by_hash(&self, sha256: &str) -> Result<Option<ImportRecord>> {
         import_by_hash(&self.conn, sha256)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn placement_round_trips_with_stand_offs_and_faces() {
+        let mut store = Store::open_in_memory().unwrap();
+        let player = store.add_player(&crate::players::tests::pitcher()).unwrap();
+        let placement = NodePlacement {
+            comment: "tape".into(),
+            dist_upper_arm_to_node_m: Some(0.15),
+            dist_forearm_to_node_m: Some(0.2145),
+            dist_wrist_to_node_m: Some(0.03),
+            dist_sternum_to_node_m: Some(0.1),
+            dist_chest_node_to_waist_node_m: Some(0.37),
+            standoff_upper_arm_node_m: Some(0.045),
+            standoff_forearm_node_m: Some(0.03),
+            standoff_hand_node_m: Some(0.02),
+            standoff_chest_node_m: Some(0.11),
+            standoff_waist_node_m: Some(0.12),
+            face_upper_arm_node: Some(NodeFace::Lateral),
+            face_forearm_node: Some(NodeFace::Posterior),
+            face_hand_node: Some(NodeFace::Posterior),
+            face_chest_node: Some(NodeFace::Anterior),
+            face_waist_node: Some(NodeFace::Posterior),
+            ..NodePlacement::default()
+        };
+        let s = NewSession {
+            player,
+            date: "2026-12-15".into(),
+            name: "placed".into(),
+            player_type: PlayerType::Pitcher,
+            placement: placement.clone(),
+        };
+        let id = store.add_session(&s).unwrap();
+        assert_eq!(store.session(id).unwrap().info.placement, placement);
+        // an impossible stand-off is refused before anything is written
+        let bad = NewSession {
+            placement: NodePlacement {
+                standoff_waist_node_m: Some(-0.1),
+                ..placement
+            },
+            ..s
+        };
+        assert!(matches!(
+            store.add_session(&bad),
+            Err(StoreError::Invalid {
+                field: "standoff_waist_node_m",
+                ..
+            })
+        ));
+        assert_eq!(store.sessions(None).unwrap().len(), 1);
     }
 }

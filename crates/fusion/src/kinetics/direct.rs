@@ -5,6 +5,7 @@
 use inkine_frames::Orientation;
 use nalgebra::Vector3;
 
+use super::held::{Ball, Carried, carried};
 use super::input::{GestureInput, InputError, omega_dot_node, transfer_to_com, zero_phase_lowpass};
 use super::newton_euler::HeldState;
 use super::series::{FusionMode, FusionOutput, SegmentInstant, SeriesRecorder};
@@ -17,6 +18,13 @@ pub struct KineticsSettings {
     /// differentiates the raw samples. The ragdoll-method note measured 30–40 % less α
     /// noise at 200 Hz with no measurable bias.
     pub alpha_lowpass_hz: Option<f64>,
+    /// The ball of a pitch: a skeleton that holds nothing (`held` is `None`) carries it
+    /// in the hand until the input's release sample or, without one, until the peak hand
+    /// speed ([`super::held::carried`]). `None` fuses an empty hand. Default: `None`
+    /// until the re-timed simulator pitch lands (the committed one releases ~20 ms after
+    /// its peak hand speed, so a ball released there costs the wrist 26–33 % of its
+    /// peak); then `Some(Ball::BASEBALL)`.
+    pub pitch_ball: Option<Ball>,
 }
 
 /// ω̇ in node axes for every node (optionally from the low-passed gyro).
@@ -53,19 +61,19 @@ pub fn chain_com_velocities(
     }
 }
 
-/// The held mass's state on its segment, while it is held at sample `k`.
+/// The carried mass's state on its segment, while it is held at sample `k`.
 pub(crate) fn held_state(
-    skeleton: &Skeleton,
-    input: &GestureInput,
+    carried: Option<&Carried>,
     k: usize,
     instants: &[SegmentInstant],
     joint_centres: &[Vector3<f64>],
     coms: &[Vector3<f64>],
 ) -> Option<HeldState> {
-    let h = skeleton.held?;
-    if input.release_sample.is_some_and(|r| k >= r) {
+    let c = carried?;
+    if !c.held_at(k) {
         return None;
     }
+    let h = c.mass;
     let m = &instants.get(h.segment)?.motion;
     let b = joint_centres[h.segment] + m.orientation * h.position_m;
     let d = b - coms[h.segment];
@@ -91,6 +99,7 @@ pub fn fuse_direct(
     settings: &KineticsSettings,
 ) -> Result<FusionOutput, InputError> {
     input.validate(skeleton)?;
+    let carried = carried(skeleton, input, settings)?;
     let n = input.len();
     let dt = input.sample_period_s;
     let omega_dot = omega_dots(input, settings);
@@ -150,7 +159,7 @@ pub fn fuse_direct(
         for (inst, v) in instants.iter_mut().zip(&velocities) {
             inst.v_com_world_m_s = *v + v_pivot;
         }
-        let held = held_state(skeleton, input, k, &instants, &joints, &coms);
+        let held = held_state(carried.as_ref(), k, &instants, &joints, &coms);
         rec.record(skeleton, &instants, &joints, &coms, held.as_ref());
     }
     Ok(rec.finish())

@@ -5,10 +5,12 @@
 
 pub mod calibrated;
 pub mod direct;
+pub mod held;
 pub mod input;
 pub mod newton_euler;
 pub mod series;
 
+pub use held::{Ball, Carried};
 pub use input::{GestureInput, InputError, NodeStream, SegmentMotion, transfer_to_com};
 pub use newton_euler::{HeldState, JointLoad, joint_loads};
 pub use series::{FusionMode, FusionOutput, JointSeries, SegmentSeries, SeriesRecorder};

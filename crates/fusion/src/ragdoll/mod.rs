@@ -18,8 +18,9 @@
 //! limits regularise the data); [`RagdollMode::PoseReset`] re-poses every step to the
 //! filtered chain, exact in the noise-free limit.
 //!
-//! A held mass (the ball until release, the bat of a swing) rides on its segment in the
-//! kinetics, which load every joint proximal to it with its m·(a − g) and moments; the
+//! A held mass (the ball until release, the bat of a swing; a pitch's ball by default
+//! when the skeleton holds nothing, see [`crate::kinetics::held`]) rides on its segment
+//! in the kinetics, which load every joint proximal to it with its m·(a − g) and moments; the
 //! engine's hand body carries only the hand. The engine's mass properties never enter
 //! the loads (the inputs set each body's velocities), they only weight how the solver
 //! shares a joint correction between the bodies, so a bat welded into the engine would
@@ -37,6 +38,7 @@ use inkine_frames::Orientation;
 use nalgebra::Vector3;
 
 use crate::kinetics::direct::{KineticsSettings, chain_com_velocities, held_state, omega_dots};
+use crate::kinetics::held::carried;
 use crate::kinetics::input::{GestureInput, InputError, transfer_to_com};
 use crate::kinetics::series::{FusionMode, FusionOutput, SegmentInstant, SeriesRecorder};
 use crate::skeleton::{RootMount, Skeleton};
@@ -190,6 +192,7 @@ impl Ragdoll {
         let dt = self.dt_s;
         let substeps = self.settings.engine.solver_iterations.max(1);
         let omega_dot = omega_dots(input, &self.settings.kinetics);
+        let carried = carried(skeleton, input, &self.settings.kinetics)?;
         let mut correction = vec![false; n];
         for &k in &input.correction_samples {
             if let Some(c) = correction.get_mut(k) {
@@ -337,7 +340,7 @@ impl Ragdoll {
                     joints[i] = 0.5 * (anchor + own);
                 }
             }
-            let held = held_state(skeleton, input, k, &instants, &joints, &coms);
+            let held = held_state(carried.as_ref(), k, &instants, &joints, &coms);
             rec.record(skeleton, &instants, &joints, &coms, held.as_ref());
             self.engine.world.step();
         }

@@ -71,6 +71,35 @@ const REF_MIDDLE_TRUNK_M: f64 = 0.2155;
 const REF_LOWER_TRUNK_M: f64 = 0.1457;
 const REF_HAND_M: f64 = 0.0862;
 
+/// The segment lengths the database does not store, de Leva's reference man scaled by
+/// height, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ScaledLengths {
+    /// Hand, wrist joint centre to the third knuckle.
+    pub hand_m: f64,
+    /// Waist (lower trunk, hip-joint midpoint to the navel level).
+    pub waist_m: f64,
+    /// Chest (upper + middle trunk, navel level to the suprasternal notch).
+    pub chest_m: f64,
+    /// Upper trunk (notch to xiphoid).
+    pub upper_trunk_m: f64,
+    /// Middle trunk (xiphoid to navel level).
+    pub middle_trunk_m: f64,
+}
+
+/// [`ScaledLengths`] for a standing height.
+pub(crate) fn trunk_and_hand_lengths(height_m: f64) -> ScaledLengths {
+    let scale = height_m / REF_HEIGHT_M;
+    let (upper, middle) = (REF_UPPER_TRUNK_M * scale, REF_MIDDLE_TRUNK_M * scale);
+    ScaledLengths {
+        hand_m: REF_HAND_M * scale,
+        waist_m: REF_LOWER_TRUNK_M * scale,
+        chest_m: upper + middle,
+        upper_trunk_m: upper,
+        middle_trunk_m: middle,
+    }
+}
+
 fn check(name: &'static str, value: f64, min: f64, max: f64) -> Result<f64, SkeletonError> {
     if value.is_finite() && (min..=max).contains(&value) {
         Ok(value)
@@ -97,7 +126,12 @@ impl Skeleton {
     ///
     /// # Errors
     /// [`SkeletonError::Anthropometric`] for values outside a human range (height
-    /// 1–2.5 m, mass 20–250 kg, arm lengths 0.1–0.6 m, sternum–shoulder 0.05–0.4 m).
+    /// 1–2.5 m, mass 20–250 kg, arm lengths 0.1–0.6 m, sternum–shoulder 0.05–0.4 m),
+    /// [`SkeletonError::Placement`] for a node site outside
+    /// [`SessionPlacement::validate`]'s ranges.
+    ///
+    /// The skeleton holds nothing: the kinetics give a pitch's hand its ball
+    /// ([`crate::kinetics::direct::KineticsSettings::pitch_ball`]).
     pub fn pitcher(
         anthro: &Anthropometrics,
         table: BodyTable,
@@ -113,11 +147,13 @@ impl Skeleton {
             0.05,
             0.4,
         )?;
+        placement.validate()?;
         let scale = height / REF_HEIGHT_M;
-        let l_hand = REF_HAND_M * scale;
-        let l_waist = REF_LOWER_TRUNK_M * scale;
-        let (l_upper, l_middle) = (REF_UPPER_TRUNK_M * scale, REF_MIDDLE_TRUNK_M * scale);
-        let l_chest = l_upper + l_middle;
+        let lengths = trunk_and_hand_lengths(height);
+        let l_hand = lengths.hand_m;
+        let l_waist = lengths.waist_m;
+        let (l_upper, l_middle) = (lengths.upper_trunk_m, lengths.middle_trunk_m);
+        let l_chest = lengths.chest_m;
         // Lateral sign of the throwing side: right is world −x.
         let side = match anthro.handedness {
             Handedness::Right => -1.0,
@@ -138,7 +174,7 @@ impl Skeleton {
                 (lower.r_x, lower.r_y, lower.r_z),
             ),
             distal_joint_m: Vector3::new(0.0, l_waist, 0.0),
-            node: placement.waist_node(l_waist, l_chest),
+            node: placement.waist_node(l_waist, l_chest, side),
         };
         // Chest = upper + middle trunk combined (parallel axes to the common CoM).
         let (m_u, m_m) = (upper.mass_fraction * mass, middle.mass_fraction * mass);
@@ -164,7 +200,7 @@ impl Skeleton {
             com_m: c_chest,
             inertia_com_kg_m2: chest_inertia,
             distal_joint_m: shoulder,
-            node: placement.chest_node(l_chest),
+            node: placement.chest_node(l_chest, side),
         };
         let arm = |kind: SegmentKind, length: f64, node| -> Result<SegmentModel, SkeletonError> {
             let r = table_row(table, anthro.sex, kind)
@@ -184,8 +220,8 @@ impl Skeleton {
             waist,
             chest,
             arm(SegmentKind::UpperArm, l_ua, placement.upper_arm_node(side))?,
-            arm(SegmentKind::Forearm, l_fa, placement.forearm_node())?,
-            arm(SegmentKind::Hand, l_hand, placement.hand_node())?,
+            arm(SegmentKind::Forearm, l_fa, placement.forearm_node(side))?,
+            arm(SegmentKind::Hand, l_hand, placement.hand_node(side))?,
         ];
         // Flexion axis: ISB Z points to the right (segment −x) for a right arm; mirror it
         // for a left arm so that flexion stays positive anteriorly.

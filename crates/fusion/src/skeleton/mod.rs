@@ -28,7 +28,7 @@ mod table;
 
 pub use anthropometry::{Anthropometrics, Handedness, Sex};
 pub use limits::{AngleRange, JointLimits, ShoulderLimits};
-pub use placement::{NodePlacement, SessionPlacement};
+pub use placement::{Face, NodePlacement, NodeSite, SessionPlacement};
 pub use table::{BodyTable, TableRow, table_row};
 
 use inkine_frames::Orientation;
@@ -162,6 +162,11 @@ pub struct JointModel {
     pub limits: JointLimits,
 }
 
+/// A regulation baseball's mass, kg (5 to 5¼ oz).
+pub const BALL_MASS_KG: f64 = 0.145;
+/// A regulation baseball's radius, m (9 to 9¼ in around).
+pub const BALL_RADIUS_M: f64 = 0.0366;
+
 /// A held object (the ball) carried as a point mass by one segment until release.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeldMass {
@@ -206,6 +211,20 @@ impl Default for BatModel {
 }
 
 impl HeldMass {
+    /// A baseball in the fingers of the hand (segment index `hand_segment`, of length
+    /// `hand_length_m`, wrist to third knuckle): 1.3 hand lengths from the wrist, one
+    /// ball radius palmar (anterior in the anatomical position), where a fastball grip
+    /// holds it; a uniform sphere.
+    pub fn ball(hand_segment: usize, hand_length_m: f64) -> Self {
+        Self {
+            segment: hand_segment,
+            mass_kg: BALL_MASS_KG,
+            position_m: Vector3::new(0.0, -1.3 * hand_length_m, BALL_RADIUS_M),
+            inertia_kg_m2: Matrix3::identity()
+                * (0.4 * BALL_MASS_KG * BALL_RADIUS_M * BALL_RADIUS_M),
+        }
+    }
+
     /// A bat in the hand (segment index `hand_segment`, of length `hand_length_m`):
     /// gripped in the fist at 0.8 of the hand's length, 2 cm palmar, along
     /// [`HeldMass::bat_axis_hand`] (the simulator's grip).
@@ -265,7 +284,9 @@ pub struct Skeleton {
     pub ground_pivot_world_m: Vector3<f64>,
     /// Gravitational acceleration, world frame, m/s².
     pub gravity_world_m_s2: Vector3<f64>,
-    /// The ball in the hand, if modelled (until the release sample given to the fusion).
+    /// A mass held in the hand for the whole gesture (the bat) or until the input's
+    /// release sample, if modelled. With none, the kinetics give the hand of a pitch its
+    /// ball ([`crate::kinetics::direct::KineticsSettings::pitch_ball`]).
     pub held: Option<HeldMass>,
     /// How the waist is held.
     pub root: RootMount,
@@ -284,6 +305,20 @@ pub enum SkeletonError {
         /// Lowest accepted.
         min: f64,
         /// Highest accepted.
+        max: f64,
+    },
+    /// A node's measured site is non-finite or outside a human range.
+    #[error("node placement {node}: {what} = {value} is outside {min}..{max} m")]
+    Placement {
+        /// Which node (`"upper_arm"`, …).
+        node: &'static str,
+        /// Which measurement (`"along_m"` or `"standoff_m"`).
+        what: &'static str,
+        /// Its value, m.
+        value: f64,
+        /// Lowest accepted, m.
+        min: f64,
+        /// Highest accepted, m.
         max: f64,
     },
     /// The segment and joint lists do not describe a chain.

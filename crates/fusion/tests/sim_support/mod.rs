@@ -2,14 +2,11 @@
 //! node signals, its full sensor model through logs, decoder and calibration (with
 //! the node's true calibration), and the true gesture boundaries.
 
-use inkine_calib::{
-    ChannelCal, NodeCalibration, NodeStream, Sensor, SensorCal, StreamSettings,
-    assemble_node_stream,
-};
+use inkine_calib::{NodeCalibration, NodeStream, StreamSettings, assemble_node_stream};
 use inkine_fusion::frames::{Orientation, world};
 use inkine_protocol::decode_all;
 use inkine_sim::scenario::Session;
-use inkine_sim::sensor::{self as sim_sensor, NodeSensor};
+use inkine_sim::sensor::NodeSensor;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The stream and grid step, s.
@@ -46,38 +43,12 @@ pub fn exact(session: &Session, node: &NodeSensor) -> Exact {
     e
 }
 
-pub fn sim_sensor_of(sensor: Sensor) -> sim_sensor::Sensor {
-    match sensor {
-        Sensor::HighAcc => sim_sensor::Sensor::HighAcc,
-        Sensor::LowAcc => sim_sensor::Sensor::LowAcc,
-        Sensor::HighGyro => sim_sensor::Sensor::HighGyro,
-        Sensor::LowGyro => sim_sensor::Sensor::LowGyro,
-    }
-}
-
 /// The node's true calibration (slope, and offset moved by the turn-on bias, which is
-/// what a calibration session at power-on measures), in calib's model.
+/// what a calibration session at power-on measures), in calib's model, with the nominal
+/// mounting (these streams are judged in node axes).
 pub fn true_calibration(node: &NodeSensor) -> NodeCalibration {
-    let mut cal = NodeCalibration::nominal(node.node.id(), 1);
-    for sensor in Sensor::ALL {
-        let s = sim_sensor_of(sensor);
-        *cal.sensor_mut(sensor) = SensorCal {
-            axes: [0, 1, 2].map(|a| {
-                let c = node.calibration.channel(s, a);
-                let bias = if node.errors.bias {
-                    node.bias_si[s as usize][a]
-                } else {
-                    0.0
-                };
-                ChannelCal {
-                    slope_counts_per_si: c.slope_counts_per_si,
-                    offset_counts: c.offset_counts + c.slope_counts_per_si * bias,
-                    offset_sigma_counts: None,
-                }
-            }),
-            full: None,
-        };
-    }
+    let mut cal = inkine_simlink::true_calibration(node, inkine_simlink::Offsets::AtPowerOn);
+    cal.mounting.measured_segment_from_node = None;
     cal
 }
 
