@@ -74,3 +74,21 @@ pub(crate) fn insert_rows<'a, const C: usize>(
     }
     flush(&mut pending, false)
 }
+
+/// Runs `write` with SQLite's foreign-key checks off, and puts them back
+/// on whatever it returns. For the bulk writers only: each checks (or
+/// writes, in the same transaction) every parent its rows refer to before
+/// writing them, so the per-row lookups SQLite would add to each of
+/// millions of sample rows repeat what is already known. The switch has no
+/// effect inside a transaction, so `write` opens its own.
+pub(crate) fn with_parents_checked<T>(
+    store: &mut crate::Store,
+    write: impl FnOnce(&mut crate::Store) -> crate::Result<T>,
+) -> crate::Result<T> {
+    store.conn.pragma_update(None, "foreign_keys", "OFF")?;
+    let result = write(store);
+    let restored = store.conn.pragma_update(None, "foreign_keys", "ON");
+    let value = result?;
+    restored?;
+    Ok(value)
+}

@@ -2,7 +2,7 @@
 //! gesture's raw samples after the node's calibration, in SI units.
 
 use crate::Store;
-use crate::bulk::{Cell, insert_rows};
+use crate::bulk::{Cell, insert_rows, with_parents_checked};
 use crate::error::{Result, StoreError};
 use crate::model::*;
 use rusqlite::params;
@@ -67,6 +67,22 @@ impl Store {
                 });
             }
         }
+        // the parents of every row, checked once rather than per row
+        self.gesture(gesture)?;
+        crate::nodes::require_node(&self.conn, node)?;
+        with_parents_checked(self, |store| {
+            store.write_calibrated(gesture, node, stream, low)
+        })
+    }
+
+    /// [`Store::replace_calibrated`]'s transaction, its parents checked.
+    fn write_calibrated(
+        &mut self,
+        gesture: GestureId,
+        node: u8,
+        stream: &[CalibSample],
+        low: &[CalibSample],
+    ) -> Result<()> {
         let tx = self.conn.transaction()?;
         for (table, rows) in [(CalibTable::Stream, stream), (CalibTable::Low, low)] {
             let name = table.name();

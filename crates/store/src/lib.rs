@@ -60,6 +60,10 @@ impl Store {
         // a file's import is one transaction of up to millions of rows: a
         // 64 MiB page cache keeps it from spilling pages to the WAL early
         conn.pragma_update(None, "cache_size", -65536)?;
+        // the statement journals of multi-row inserts stay in memory, and
+        // reading a day's samples back maps the file instead of copying it
+        conn.pragma_update(None, "temp_store", "MEMORY")?;
+        conn.pragma_update(None, "mmap_size", 1_i64 << 30)?;
         Self::setup(conn, schema::SCHEMA_VERSION)
     }
 

@@ -3,7 +3,7 @@
 //! `SESSION_SEGMENT_METADATA`): written by `inkine fuse`, read by
 //! `inkine stats`.
 
-use crate::bulk::{Cell, insert_rows};
+use crate::bulk::{Cell, insert_rows, with_parents_checked};
 use crate::error::{Result, StoreError};
 use crate::model::{GestureId, Segment, SessionId};
 use crate::{Store, sessions};
@@ -175,7 +175,24 @@ impl Store {
         stats: &PitchStats,
         peaks: &[SegmentPeakRow],
     ) -> Result<()> {
+        // the parents of every row, checked once rather than per row
         self.gesture(gesture)?;
+        for p in peaks {
+            crate::nodes::require_node(&self.conn, p.node)?;
+        }
+        with_parents_checked(self, |store| {
+            store.write_physics(gesture, joints, stats, peaks)
+        })
+    }
+
+    /// [`Store::replace_physics`]'s transaction, its parents checked.
+    fn write_physics(
+        &mut self,
+        gesture: GestureId,
+        joints: &[JointSeries],
+        stats: &PitchStats,
+        peaks: &[SegmentPeakRow],
+    ) -> Result<()> {
         let tx = self.conn.transaction()?;
         for table in [
             "GESTURE_PHYSICS",

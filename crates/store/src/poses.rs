@@ -8,9 +8,9 @@
 //! world, stored w, x, y, z.
 
 use crate::Store;
+use crate::bulk::{Cell, insert_rows, with_parents_checked};
 use crate::error::{Result, StoreError};
 use crate::model::GestureId;
-use rusqlite::params;
 use serde::{Deserialize, Serialize};
 
 /// One segment at one fused sample.
@@ -55,40 +55,46 @@ impl Store {
                 });
             }
         }
+        // the rows' one parent, the gesture, was checked above
+        with_parents_checked(self, |store| store.write_poses(gesture, segments))
+    }
+
+    /// [`Store::replace_poses`]'s transaction, its parent checked.
+    fn write_poses(&mut self, gesture: GestureId, segments: &[SegmentPoseSeries]) -> Result<()> {
         let tx = self.conn.transaction()?;
         tx.execute(
             "DELETE FROM SEGMENT_POSE WHERE PLAYER_GESTURES_SEQ_ID = ?1",
             [gesture.0],
         )?;
-        {
-            let mut stmt = tx.prepare_cached(
-                "INSERT INTO SEGMENT_POSE (PLAYER_GESTURES_SEQ_ID, SEGMENT_INDEX, SEGMENT,
-                    SAMPLE_INDEX, BASE_TIME_S, QUAT_W, QUAT_X, QUAT_Y, QUAT_Z,
-                    PROXIMAL_X_M, PROXIMAL_Y_M, PROXIMAL_Z_M, DISTAL_X_M, DISTAL_Y_M, DISTAL_Z_M)
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)",
-            )?;
-            for (i, s) in segments.iter().enumerate() {
-                for p in &s.samples {
+        for (i, s) in segments.iter().enumerate() {
+            insert_rows(
+                &tx,
+                "SEGMENT_POSE",
+                "PLAYER_GESTURES_SEQ_ID, SEGMENT_INDEX, SEGMENT, SAMPLE_INDEX, BASE_TIME_S, \
+                 QUAT_W, QUAT_X, QUAT_Y, QUAT_Z, PROXIMAL_X_M, PROXIMAL_Y_M, PROXIMAL_Z_M, \
+                 DISTAL_X_M, DISTAL_Y_M, DISTAL_Z_M",
+                s.samples.iter().map(|p| {
                     let (q, a, b) = (p.orientation_wxyz, p.proximal_world_m, p.distal_world_m);
-                    stmt.execute(params![
-                        gesture.0,
-                        i as i64,
-                        s.segment,
-                        p.sample_index,
-                        p.base_time_s,
-                        q[0],
-                        q[1],
-                        q[2],
-                        q[3],
-                        a[0],
-                        a[1],
-                        a[2],
-                        b[0],
-                        b[1],
-                        b[2],
-                    ])?;
-                }
-            }
+                    let r = Cell::Real;
+                    [
+                        Cell::Int(gesture.0),
+                        Cell::Int(i as i64),
+                        Cell::Text(&s.segment),
+                        Cell::Int(i64::from(p.sample_index)),
+                        r(p.base_time_s),
+                        r(q[0]),
+                        r(q[1]),
+                        r(q[2]),
+                        r(q[3]),
+                        r(a[0]),
+                        r(a[1]),
+                        r(a[2]),
+                        r(b[0]),
+                        r(b[1]),
+                        r(b[2]),
+                    ]
+                }),
+            )?;
         }
         tx.commit()?;
         Ok(())
