@@ -271,10 +271,15 @@ pub struct NodeResult {
     pub saturated_samples: u64,
 }
 
-/// Gesture-nodes read, calibrated and written per round: the database
-/// reads and writes of a round are sequential, the calibration of its
-/// gesture-nodes runs on every core.
+/// Gesture-nodes read, calibrated and written per round. Rounds overlap:
+/// while one round's gesture-nodes are calibrated on the cores, the
+/// database writes the round before and reads the round after (one
+/// connection, so those two stay in turn), and a day's raw samples never
+/// sit in memory at once.
 const ROUND: usize = 32;
+
+/// One round's calibrated rows, by gesture-node: (stream rows, low rows).
+type Calibrated = Vec<(Vec<CalibSample>, Vec<CalibSample>)>;
 
 /// Calibrates every gesture of `session` with its nodes' stored models,
 /// replacing earlier results; `progress` is told the gesture-nodes done
@@ -307,34 +312,67 @@ pub fn calibrate_session(
         .collect();
     let total = work.len() as u64;
     let mut results: BTreeMap<u8, NodeResult> = BTreeMap::new();
-    let mut done = 0;
-    for round in work.chunks(ROUND) {
-        let raw = round
+    let load = |store: &Store, round: Option<&[(GestureId, u8)]>| {
+        round
+            .unwrap_or_default()
             .iter()
             .map(|&(g, n)| RawNode::load(store, g, n))
-            .collect::<anyhow::Result<Vec<_>>>()?;
-        let calibrated = raw
-            .par_iter()
-            .map(|r| r.calibrated(&models[&r.node]))
-            .collect::<anyhow::Result<Vec<_>>>()?;
-        for (r, (rows, low)) in raw.iter().zip(calibrated) {
-            store.replace_calibrated(r.gesture, r.node, &rows, &low)?;
-            let e = results.entry(r.node).or_insert(NodeResult {
-                node: r.node,
-                gestures: 0,
-                stream_samples: 0,
-                low_samples: 0,
-                saturated_samples: 0,
-            });
-            e.gestures += 1;
-            e.stream_samples += rows.len() as u64;
-            e.low_samples += low.len() as u64;
-            e.saturated_samples += rows.iter().filter(|s| s.flags & 0o444444 != 0).count() as u64;
-        }
-        done += round.len() as u64;
+            .collect::<anyhow::Result<Vec<_>>>()
+    };
+    let mut rounds = work.chunks(ROUND);
+    let mut raw = load(store, rounds.next())?;
+    let mut written: Option<(Vec<(GestureId, u8)>, Calibrated)> = None;
+    let mut done = 0;
+    while !raw.is_empty() {
+        let next = rounds.next();
+        let (calibrated, io) = rayon::join(
+            || {
+                raw.par_iter()
+                    .map(|r| r.calibrated(&models[&r.node]))
+                    .collect::<anyhow::Result<Calibrated>>()
+            },
+            || -> anyhow::Result<_> {
+                if let Some((which, rows)) = written.take() {
+                    write_round(store, &which, rows, &mut results)?;
+                }
+                load(store, next)
+            },
+        );
+        let next = io?;
+        done += raw.len() as u64;
+        let which = raw.iter().map(|r| (r.gesture, r.node)).collect();
+        written = Some((which, calibrated?));
+        raw = next;
         progress(done, total);
     }
+    if let Some((which, rows)) = written {
+        write_round(store, &which, rows, &mut results)?;
+    }
     Ok(results.into_values().collect())
+}
+
+/// Writes one round's calibrated rows and counts them per node.
+fn write_round(
+    store: &mut Store,
+    which: &[(GestureId, u8)],
+    calibrated: Calibrated,
+    results: &mut BTreeMap<u8, NodeResult>,
+) -> anyhow::Result<()> {
+    for (&(gesture, node), (rows, low)) in which.iter().zip(calibrated) {
+        store.replace_calibrated(gesture, node, &rows, &low)?;
+        let e = results.entry(node).or_insert(NodeResult {
+            node,
+            gestures: 0,
+            stream_samples: 0,
+            low_samples: 0,
+            saturated_samples: 0,
+        });
+        e.gestures += 1;
+        e.stream_samples += rows.len() as u64;
+        e.low_samples += low.len() as u64;
+        e.saturated_samples += rows.iter().filter(|s| s.flags & 0o444444 != 0).count() as u64;
+    }
+    Ok(())
 }
 
 /// `inkine calibrate --session ID`

@@ -395,9 +395,10 @@ pub fn summarise(stats: &[GestureStats]) -> SessionPitchSummary {
     }
 }
 
-/// Gestures read, fused and written per round: the database reads and
-/// writes of a round are sequential, the fusion of its gestures runs on
-/// every core, and a day's raw samples never sit in memory at once.
+/// Gestures read, fused and written per round: the fusion of a round's
+/// gestures runs on every core while the database writes the round before
+/// and reads the round after, and a day's raw samples never sit in memory
+/// at once.
 const ROUND: usize = 16;
 
 /// The session's per-segment summary (SESSION_SEGMENT_METADATA) of the
@@ -454,6 +455,41 @@ fn segment_summary(
         .collect())
 }
 
+/// One gesture to fuse: its session, the session's skeleton, the gesture.
+type Work<'a> = (
+    &'a inkine_store::Session,
+    Arc<(Skeleton, Handedness)>,
+    Gesture,
+);
+
+/// Stores one round's fused gestures; the failed ones are skipped.
+fn write_results(
+    store: &mut Store,
+    results: Vec<(Gesture, anyhow::Result<Fused>)>,
+    fused: &mut Vec<FusedGesture>,
+    skipped: &mut Vec<Skipped>,
+) -> anyhow::Result<()> {
+    for (g, r) in results {
+        match r {
+            Ok(f) => {
+                store.replace_physics(g.id, &f.joints, &f.stats, &f.peaks)?;
+                store.replace_poses(g.id, &f.poses)?;
+                fused.push(FusedGesture {
+                    gesture: g.id,
+                    session: g.session,
+                    number: g.number,
+                    stats: f.stats,
+                });
+            }
+            Err(e) => skipped.push(Skipped {
+                gesture: g.id,
+                reason: format!("{e:#}"),
+            }),
+        }
+    }
+    Ok(())
+}
+
 /// Fuses every fusable gesture (of `session`, or of every session) and
 /// stores the results; the sessions' summaries (SESSION_METADATA and
 /// SESSION_SEGMENT_METADATA) are rebuilt from what is stored. Skipped
@@ -472,7 +508,7 @@ pub fn fuse_gestures(
     let mut models = BTreeMap::new();
     let mut skipped = Vec::new();
     let mut fused = Vec::new();
-    let mut work = Vec::new();
+    let mut work: Vec<Work<'_>> = Vec::new();
     for s in &sessions {
         let gestures = store.gestures(s.id)?;
         match skeleton_of(store, s) {
@@ -488,10 +524,15 @@ pub fn fuse_gestures(
     }
     let total = work.len() as u64;
     let mut done = 0;
-    for round in work.chunks(ROUND) {
+    // Rounds overlap: while one round's gestures are fused on the cores, the
+    // database writes the round before and reads the round after.
+    let load_round = |store: &Store,
+                      round: Option<&[Work<'_>]>,
+                      models: &mut BTreeMap<u8, Arc<NodeCalibration>>,
+                      skipped: &mut Vec<Skipped>| {
         let mut loaded = Vec::new();
-        for (s, body, g) in round {
-            match load(store, g, s, body, &mut models) {
+        for (s, body, g) in round.unwrap_or_default() {
+            match load(store, g, s, body, models) {
                 Ok(l) => loaded.push(l),
                 Err(e) => skipped.push(Skipped {
                     gesture: g.id,
@@ -499,35 +540,42 @@ pub fn fuse_gestures(
                 }),
             }
         }
-        let results: Vec<(Gesture, anyhow::Result<Fused>)> = loaded
-            .into_par_iter()
-            .map(|l| {
-                let gesture = l.gesture.clone();
-                let r = prepare(l).and_then(|p| fuse_one(&p, mode));
-                (gesture, r)
-            })
-            .collect();
-        for (g, r) in results {
-            match r {
-                Ok(f) => {
-                    store.replace_physics(g.id, &f.joints, &f.stats, &f.peaks)?;
-                    store.replace_poses(g.id, &f.poses)?;
-                    fused.push(FusedGesture {
-                        gesture: g.id,
-                        session: g.session,
-                        number: g.number,
-                        stats: f.stats,
-                    });
-                }
-                Err(e) => skipped.push(Skipped {
-                    gesture: g.id,
-                    reason: format!("{e:#}"),
-                }),
-            }
-        }
-        done += round.len() as u64;
+        loaded
+    };
+    let mut rounds = work.chunks(ROUND);
+    let mut loaded = load_round(store, rounds.next(), &mut models, &mut skipped);
+    let mut results: Vec<(Gesture, anyhow::Result<Fused>)> = Vec::new();
+    let mut round_len = ROUND.min(work.len());
+    while round_len > 0 {
+        let next = rounds.next();
+        let (fused_now, io) = rayon::join(
+            || {
+                std::mem::take(&mut loaded)
+                    .into_par_iter()
+                    .map(|l| {
+                        let gesture = l.gesture.clone();
+                        let r = prepare(l).and_then(|p| fuse_one(&p, mode));
+                        (gesture, r)
+                    })
+                    .collect::<Vec<_>>()
+            },
+            || -> anyhow::Result<_> {
+                write_results(
+                    store,
+                    std::mem::take(&mut results),
+                    &mut fused,
+                    &mut skipped,
+                )?;
+                Ok(load_round(store, next, &mut models, &mut skipped))
+            },
+        );
+        loaded = io?;
+        results = fused_now;
+        done += round_len as u64;
+        round_len = next.map_or(0, <[_]>::len);
         progress(done, total);
     }
+    write_results(store, results, &mut fused, &mut skipped)?;
     for s in &sessions {
         let stats = store.pitch_stats(s.id)?;
         if !stats.is_empty() {

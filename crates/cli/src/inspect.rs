@@ -4,7 +4,7 @@
 use crate::args::InspectArgs;
 use crate::output::{json, opt, table};
 use anyhow::Context;
-use inkine_protocol::{Aligner, EventKind, LogDecoder, LossReason, Meta, Record, RecordKind};
+use inkine_protocol::{Aligner, EventKind, LogDecoder, LossReason, Meta, RecordKind};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -75,20 +75,25 @@ pub fn run(a: &InspectArgs) -> anyhow::Result<()> {
     let mut aligner = Aligner::default();
     let mut losses: BTreeMap<u8, BTreeMap<String, u64>> = BTreeMap::new();
     let mut events: BTreeMap<u8, (u64, u64)> = BTreeMap::new();
-    for r in decoder.records() {
-        let r = r.with_context(|| name.clone())?;
-        if let Record::Meta(m) = r.record {
+    // the columnar path: only the meta records are looked at one by one
+    while let Some(block) = decoder.next_columns().with_context(|| name.clone())? {
+        let node = block.header().node_id;
+        let meta = &block.columns().meta;
+        for (i, &time_ms) in meta.time_ms().iter().enumerate() {
+            let Some(m) = meta.get(i) else { continue };
             match m.meta {
-                Meta::BeaconSync { .. } => aligner.observe(&r),
+                Meta::BeaconSync { base_time_ms, .. } => {
+                    aligner.add_beacon(node, time_ms, base_time_ms)
+                }
                 Meta::Loss { reason, count } => {
                     *losses
-                        .entry(r.node)
+                        .entry(node)
                         .or_default()
                         .entry(loss_name(reason))
                         .or_default() += u64::from(count);
                 }
                 Meta::Event { event, .. } => {
-                    let e = events.entry(r.node).or_default();
+                    let e = events.entry(node).or_default();
                     if event == EventKind::NewGesture {
                         e.0 += 1;
                     } else {

@@ -1,18 +1,50 @@
-//! The `inkine` pipeline commands as a library: `import`, `calibrate`,
-//! `fuse` and `stats` are functions on an open [`inkine_store::Store`], so
-//! the binary and the day-scale benchmark (`benches/day.rs`) run the same
-//! code.
+//! The `inkine` command line as a library: every subcommand is a module
+//! here, and [`run`] dispatches a parsed [`args::Cli`] to them. The binary
+//! (`src/main.rs`) only parses the arguments and turns errors into one line
+//! and an exit code, so each module compiles once, for the binary, the
+//! end-to-end tests and the benches alike.
 //!
-//! The binary (`src/main.rs`) declares every command module itself; this
-//! library holds the pipeline's modules and what they use. A module added
-//! here must only reach modules that are here too.
+//! The pipeline commands are also functions on an open
+//! [`inkine_store::Store`] (`import::import_files`,
+//! `calibrate::calibrate_session`, `fuse::fuse_gestures`, `stats::collect`),
+//! so the day-scale benchmark (`benches/day.rs`) runs the same code as
+//! `inkine import`, `calibrate`, `fuse` and `stats`.
 
 pub mod args;
 pub mod calibrate;
+mod demo;
+pub mod eval;
 pub mod export;
 pub mod fuse;
 pub mod import;
+mod inspect;
+mod orient;
 pub mod output;
 pub mod people;
+pub mod plot;
 pub mod simulate;
 pub mod stats;
+
+use args::{Cli, Command};
+
+/// Runs one parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    let db = cli.db;
+    match cli.command {
+        Command::Init => people::init(&db),
+        Command::Player(c) => people::player(&db, c),
+        Command::Session(c) => people::session(&db, c),
+        Command::Node(c) => people::node(&db, c),
+        Command::Log(args::LogCommand::Inspect(a)) => inspect::run(&a),
+        Command::Import(a) => import::run(&db, &a),
+        Command::Sim(a) => simulate::run(&a),
+        Command::Calibrate(a) => calibrate::run(&db, &a),
+        Command::Orient(a) => orient::run(&a),
+        Command::Export(a) => export::run(&db, &a),
+        Command::Fuse(a) => fuse::run(&db, &a),
+        Command::Stats(a) => stats::run(&db, &a),
+        Command::Demo(a) => demo::run(&a),
+        Command::Plot(a) => plot::run(&db, &a),
+        Command::Eval(a) => eval::run(&db, &a),
+    }
+}

@@ -3,25 +3,11 @@
 //! Every subcommand takes `--db PATH` (default `inkine.db`); those whose
 //! output is data take `--json`. Errors are one line on stderr with a
 //! non-zero exit code, and never leave a half-written database: every
-//! write the store makes is a transaction.
+//! write the store makes is a transaction. The commands themselves are the
+//! `inkine_cli` library; this is only their entry point.
 
-mod args;
-mod calibrate;
-mod demo;
-mod eval;
-mod export;
-mod fuse;
-mod import;
-mod inspect;
-mod orient;
-mod output;
-mod people;
-mod plot;
-mod simulate;
-mod stats;
-
-use args::{Cli, Command};
 use clap::Parser;
+use inkine_cli::args::Cli;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -41,7 +27,7 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
     };
-    match run(cli) {
+    match inkine_cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // one line: the error chain joined by ": "
@@ -49,26 +35,5 @@ fn main() -> ExitCode {
             eprintln!("inkine: error: {msg}");
             ExitCode::FAILURE
         }
-    }
-}
-
-fn run(cli: Cli) -> anyhow::Result<()> {
-    let db = cli.db;
-    match cli.command {
-        Command::Init => people::init(&db),
-        Command::Player(c) => people::player(&db, c),
-        Command::Session(c) => people::session(&db, c),
-        Command::Node(c) => people::node(&db, c),
-        Command::Log(args::LogCommand::Inspect(a)) => inspect::run(&a),
-        Command::Import(a) => import::run(&db, &a),
-        Command::Sim(a) => simulate::run(&a),
-        Command::Calibrate(a) => calibrate::run(&db, &a),
-        Command::Orient(a) => orient::run(&a),
-        Command::Export(a) => export::run(&db, &a),
-        Command::Fuse(a) => fuse::run(&db, &a),
-        Command::Stats(a) => stats::run(&db, &a),
-        Command::Demo(a) => demo::run(&a),
-        Command::Plot(a) => plot::run(&db, &a),
-        Command::Eval(a) => eval::run(&db, &a),
     }
 }

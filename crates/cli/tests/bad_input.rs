@@ -1,35 +1,23 @@
 //! Bad input, end to end through the real binary: every case is refused
 //! (or, for a damaged card, imported as far as it decodes) with one line
 //! saying what and where, a non-zero exit where nothing could be done, and
-//! the database's row counts exactly as before.
+//! the database's row counts exactly as before. The set-up (a database with
+//! a player, two nodes, a session and one imported card) is
+//! `common::setup_imported`; `common::refused` checks each case.
 
 mod common;
 
 use common::*;
-use std::path::Path;
-
-/// Runs a failing command and checks the database did not change.
-fn refused(db: &Path, args: &[&str], what: &[&str]) {
-    let before = counts(db);
-    let e = fails(db, args);
-    for w in what {
-        assert!(e.contains(w), "inkine {args:?}: {e:?} does not say {w:?}");
-    }
-    assert_eq!(counts(db), before, "inkine {args:?} changed the database");
-}
 
 #[test]
 fn missing_files_and_unknown_ids_change_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let (db, session) = setup(dir.path());
-    let good = dir.path().join("hand.img");
-    std::fs::write(&good, session_recording(1, 2).image()).unwrap();
+    let (db, session, good) = setup_imported(dir.path(), 2);
     let good = good.to_str().unwrap();
-    ok(&db, &["import", "--session", &session, good]);
     let gesture =
         json(&db, &["session", "show", &session, "--json"])["gestures"][0]["id"].to_string();
 
-    // a missing file, alone or beside a good one
+    // a missing file, alone or beside a good new one, to import or inspect
     let missing = dir.path().join("nope.img");
     let missing = missing.to_str().unwrap();
     refused(
@@ -37,8 +25,7 @@ fn missing_files_and_unknown_ids_change_nothing() {
         &["import", "--session", &session, missing],
         &["nope.img"],
     );
-    let other = dir.path().join("forearm.img");
-    std::fs::write(&other, session_recording(2, 2).image()).unwrap();
+    let other = write_card(dir.path(), "forearm.img", &session_recording(2, 2), &[]);
     refused(
         &db,
         &[
@@ -50,6 +37,7 @@ fn missing_files_and_unknown_ids_change_nothing() {
         ],
         &["nope.img"],
     );
+    refused(&db, &["log", "inspect", missing], &["nope.img"]);
 
     // unknown player, session, gesture, node
     refused(
@@ -65,6 +53,23 @@ fn missing_files_and_unknown_ids_change_nothing() {
             "x",
         ],
         &["no player with id 99"],
+    );
+    refused(&db, &["player", "show", "7"], &["no player with id 7"]);
+    refused(
+        &db,
+        &[
+            "session",
+            "add",
+            "--player",
+            "1",
+            "--date",
+            "2026-12-14",
+            "--name",
+            "x",
+            "--chest-node",
+            "9",
+        ],
+        &["no node with id 9"],
     );
     for args in [
         vec!["import", "--session", "42", good],
@@ -85,6 +90,28 @@ fn missing_files_and_unknown_ids_change_nothing() {
         &["export", "--gesture", &gesture, "--node", "7"],
         &["node 7"],
     );
+
+    // a usage error is one line too
+    refused(
+        &db,
+        &[
+            "player",
+            "add",
+            "--first",
+            "A",
+            "--last",
+            "B",
+            "--height-m",
+            "tall",
+        ],
+        &["tall"],
+    );
+
+    // a database that does not exist is not silently created
+    let nodb = dir.path().join("typo.db");
+    let e = fails(&nodb, &["player", "list"]);
+    assert!(e.contains("no such database"), "{e}");
+    assert!(!nodb.exists());
 }
 
 #[test]
@@ -167,32 +194,40 @@ fn damaged_cards_keep_what_decodes_and_say_where() {
     let dir = tempfile::tempdir().unwrap();
     let (db, session) = setup(dir.path());
 
-    // no valid block at all: one line, nothing written
-    let junk = dir.path().join("junk.img");
-    std::fs::write(
-        &junk,
-        (0..40_000u32)
-            .map(|i| (i * 7919 % 251) as u8)
-            .collect::<Vec<_>>(),
-    )
-    .unwrap();
+    // no valid block at all: one line, nothing written, also beside a good
+    // new card; inspecting it says the same
+    let junk = junk_card(dir.path());
+    let junk = junk.to_str().unwrap();
     refused(
         &db,
-        &["import", "--session", &session, junk.to_str().unwrap()],
+        &["import", "--session", &session, junk],
         &["junk.img", "not an inkine log"],
     );
+    let other = write_card(dir.path(), "other.img", &session_recording(2, 1), &[]);
+    refused(
+        &db,
+        &[
+            "import",
+            "--session",
+            &session,
+            other.to_str().unwrap(),
+            junk,
+        ],
+        &["junk.img", "not an inkine log"],
+    );
+    refused(&db, &["log", "inspect", junk], &["not an inkine log"]);
 
     // a card with two damaged blocks inside the gestures: the rest imports,
     // the damage is reported with its byte range
     let rec = session_recording(1, 2);
-    let mut image = rec.image();
     let block = inkine_protocol::BLOCK_LEN;
     let hit = [60 * block + 100, 100 * block + 300];
-    for &at in &hit {
-        image[at] ^= 0x5A;
-    }
-    let card = dir.path().join("scratched.img");
-    std::fs::write(&card, &image).unwrap();
+    let card = write_card(
+        dir.path(),
+        "scratched.img",
+        &rec,
+        &[(hit[0], 0x5A), (hit[1], 0x5A)],
+    );
     let out = ok(
         &db,
         &["import", "--session", &session, card.to_str().unwrap()],

@@ -1,5 +1,6 @@
 //! End to end through the real binary: a session's cards inspected,
-//! imported, re-imported; an import killed mid-write; bad input.
+//! imported, re-imported; an import killed mid-write; every subcommand's
+//! help. Bad input is `bad_input.rs`.
 
 mod common;
 
@@ -17,10 +18,8 @@ fn full_workflow_inspect_import_reimport() {
         loss_at_ms: None,
         ..session_recording(2, 5)
     };
-    let hand_path = dir.path().join("hand.img");
-    let forearm_path = dir.path().join("forearm.img");
-    std::fs::write(&hand_path, hand.image()).unwrap();
-    std::fs::write(&forearm_path, forearm.image()).unwrap();
+    let hand_path = write_card(dir.path(), "hand.img", &hand, &[]);
+    let forearm_path = write_card(dir.path(), "forearm.img", &forearm, &[]);
 
     // log inspect: the decoder's account
     let report = json(
@@ -51,8 +50,8 @@ fn full_workflow_inspect_import_reimport() {
     let text = ok(&db, &["log", "inspect", hand_path.to_str().unwrap()]);
     assert!(text.contains("no block lost"), "{text}");
 
-    // import both cards
-    let out = json(
+    // import both cards; off a terminal no progress bar is drawn
+    let import = run(
         &db,
         &[
             "import",
@@ -63,6 +62,13 @@ fn full_workflow_inspect_import_reimport() {
             "--json",
         ],
     );
+    assert!(import.status.success());
+    assert!(
+        import.stderr.is_empty(),
+        "stderr off a terminal: {}",
+        String::from_utf8_lossy(&import.stderr)
+    );
+    let out: serde_json::Value = serde_json::from_slice(&import.stdout).unwrap();
     assert_eq!(out[0]["gestures_new"], 5);
     assert_eq!(
         out[1]["gestures_new"], 0,
@@ -162,11 +168,13 @@ fn full_workflow_inspect_import_reimport() {
 fn damaged_blocks_are_reported_and_the_rest_imports() {
     let dir = tempfile::tempdir().unwrap();
     let (db, session) = setup(dir.path());
-    let rec = session_recording(1, 2);
-    let mut image = rec.image();
-    image[5 * 512 + 100] ^= 0x40; // a flipped bit in block 5
-    let path = dir.path().join("damaged.img");
-    std::fs::write(&path, &image).unwrap();
+    // a flipped bit in block 5
+    let path = write_card(
+        dir.path(),
+        "damaged.img",
+        &session_recording(1, 2),
+        &[(5 * 512 + 100, 0x40)],
+    );
     let report = json(&db, &["log", "inspect", path.to_str().unwrap(), "--json"]);
     assert_eq!(report["blocks_lost"], 1);
     assert_eq!(report["lost_blocks_by_reason"]["bad CRC"], 1);
@@ -187,8 +195,7 @@ fn a_killed_import_leaves_the_database_as_before_and_reruns_cleanly() {
     let (db, session) = setup(dir.path());
     // a first card goes in completely
     let small = session_recording(2, 2);
-    let small_path = dir.path().join("small.img");
-    std::fs::write(&small_path, small.image()).unwrap();
+    let small_path = write_card(dir.path(), "small.img", &small, &[]);
     ok(
         &db,
         &[
@@ -202,8 +209,7 @@ fn a_killed_import_leaves_the_database_as_before_and_reruns_cleanly() {
 
     // a long card, killed once the transaction has spilled into the WAL
     let big = session_recording(1, 150);
-    let big_path = dir.path().join("big.img");
-    std::fs::write(&big_path, big.image()).unwrap();
+    let big_path = write_card(dir.path(), "big.img", &big, &[]);
     let wal = db.with_extension("db-wal");
     let wal_at_start = std::fs::metadata(&wal).map_or(0, |m| m.len());
     let mut child = inkine()
@@ -248,147 +254,6 @@ fn a_killed_import_leaves_the_database_as_before_and_reruns_cleanly() {
     assert_eq!(count(&db, "RAW_COMPASS_GESTURE_DATA"), c + cs);
     assert_eq!(count(&db, "PLAYER_GESTURES"), 150);
     assert_eq!(count(&db, "IMPORTED_FILE"), 2);
-}
-
-#[test]
-fn bad_input_is_one_line_and_loses_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let (db, session) = setup(dir.path());
-    let good = dir.path().join("good.img");
-    std::fs::write(&good, session_recording(1, 1).image()).unwrap();
-    ok(
-        &db,
-        &["import", "--session", &session, good.to_str().unwrap()],
-    );
-    let before = counts(&db);
-
-    // a missing file
-    let missing = dir.path().join("nope.img");
-    let e = fails(
-        &db,
-        &["import", "--session", &session, missing.to_str().unwrap()],
-    );
-    assert!(e.contains("nope.img"), "{e}");
-    let e = fails(&db, &["log", "inspect", missing.to_str().unwrap()]);
-    assert!(e.contains("nope.img"), "{e}");
-
-    // a corrupt log (no valid block at all), also alongside a good new file
-    let junk = dir.path().join("junk.img");
-    std::fs::write(
-        &junk,
-        (0..40_000u32)
-            .map(|i| (i * 7919 % 251) as u8)
-            .collect::<Vec<_>>(),
-    )
-    .unwrap();
-    let e = fails(&db, &["log", "inspect", junk.to_str().unwrap()]);
-    assert!(e.contains("not an inkine log"), "{e}");
-    let other = dir.path().join("other.img");
-    std::fs::write(&other, session_recording(2, 1).image()).unwrap();
-    let e = fails(
-        &db,
-        &[
-            "import",
-            "--session",
-            &session,
-            other.to_str().unwrap(),
-            junk.to_str().unwrap(),
-        ],
-    );
-    assert!(
-        e.contains("junk.img") && e.contains("not an inkine log"),
-        "{e}"
-    );
-
-    // an unknown player, session, node
-    let e = fails(
-        &db,
-        &[
-            "session",
-            "add",
-            "--player",
-            "99",
-            "--date",
-            "2026-12-14",
-            "--name",
-            "x",
-        ],
-    );
-    assert!(e.contains("no player with id 99"), "{e}");
-    let e = fails(&db, &["import", "--session", "42", good.to_str().unwrap()]);
-    assert!(e.contains("no session with id 42"), "{e}");
-    let e = fails(
-        &db,
-        &[
-            "session",
-            "add",
-            "--player",
-            "1",
-            "--date",
-            "2026-12-14",
-            "--name",
-            "x",
-            "--chest-node",
-            "9",
-        ],
-    );
-    assert!(e.contains("no node with id 9"), "{e}");
-    let e = fails(&db, &["player", "show", "7"]);
-    assert!(e.contains("no player with id 7"), "{e}");
-
-    // impossible anthropometrics
-    for (args, field) in [
-        (vec!["--height-m", "3.4", "--mass-kg", "90"], "height_m"),
-        (vec!["--height-m", "1.8", "--mass-kg=-3"], "mass_kg"),
-        (
-            vec![
-                "--height-m",
-                "1.8",
-                "--mass-kg",
-                "80",
-                "--forearm-m",
-                "0.9",
-                "--upper-arm-m",
-                "0.3",
-                "--sternum-shoulder-m",
-                "0.2",
-            ],
-            "forearm_length_m",
-        ),
-    ] {
-        let mut full = vec!["player", "add", "--first", "Bad", "--last", "Body"];
-        full.extend(args);
-        let e = fails(&db, &full);
-        assert!(e.contains(field), "{e}");
-    }
-
-    // a database that does not exist is not silently created
-    let nodb = dir.path().join("typo.db");
-    let e = fails(&nodb, &["player", "list"]);
-    assert!(e.contains("no such database"), "{e}");
-    assert!(!nodb.exists());
-
-    // a usage error is one line too
-    let e = fails(
-        &db,
-        &[
-            "player",
-            "add",
-            "--first",
-            "A",
-            "--last",
-            "B",
-            "--height-m",
-            "tall",
-        ],
-    );
-    assert!(e.contains("tall"), "{e}");
-
-    assert_eq!(
-        counts(&db),
-        before,
-        "bad input must not change the database"
-    );
 }
 
 #[test]

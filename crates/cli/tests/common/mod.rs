@@ -274,3 +274,52 @@ pub fn count(db: &Path, table: &str) -> u64 {
         .find(|(n, _)| n == table)
         .map_or(0, |(_, c)| c)
 }
+
+/// Writes `rec`'s SD image to `dir/name`, with the byte at each offset of
+/// `damage` XOR-ed with its mask; returns the path.
+pub fn write_card(dir: &Path, name: &str, rec: &Recording, damage: &[(usize, u8)]) -> PathBuf {
+    let mut image = rec.image();
+    for &(at, mask) in damage {
+        image[at] ^= mask;
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, image).expect("card written");
+    path
+}
+
+/// Writes `junk.img` into `dir`: bytes with no valid block in them.
+pub fn junk_card(dir: &Path) -> PathBuf {
+    let path = dir.join("junk.img");
+    let bytes: Vec<u8> = (0..40_000u32).map(|i| (i * 7919 % 251) as u8).collect();
+    std::fs::write(&path, bytes).expect("junk written");
+    path
+}
+
+/// A database as [`setup`] makes it, with a card of `gestures` pitches of
+/// node 1 (`hand.img`) imported: (db path, session id, the card).
+pub fn setup_imported(dir: &Path, gestures: u32) -> (PathBuf, String, PathBuf) {
+    let (db, session) = setup(dir);
+    let card = write_card(dir, "hand.img", &session_recording(1, gestures), &[]);
+    ok(
+        &db,
+        &[
+            "import",
+            "--session",
+            &session,
+            card.to_str().expect("utf-8"),
+        ],
+    );
+    (db, session, card)
+}
+
+/// Runs a command that must fail: one line saying each of `what`, and
+/// every table's row count exactly as before. Returns the line.
+pub fn refused(db: &Path, args: &[&str], what: &[&str]) -> String {
+    let before = counts(db);
+    let e = fails(db, args);
+    for w in what {
+        assert!(e.contains(w), "inkine {args:?}: {e:?} does not say {w:?}");
+    }
+    assert_eq!(counts(db), before, "inkine {args:?} changed the database");
+    e
+}
