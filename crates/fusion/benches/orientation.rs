@@ -3,8 +3,14 @@
 //! a node turning through 90° turns with rests between, with sensor noise.
 //!
 //! Run: `cargo bench -p inkine-fusion --bench orientation -- --warm-up-time 1 --measurement-time 3`
+//!
+//! Instruction counts (stable on a loaded machine): build with `cargo bench --no-run`,
+//! then run the bench binary under `valgrind --tool=callgrind` with
+//! `INKINE_ORIENTATION_ONCE=inkine9` (or `inkine6`, `vqf9`, `vqf6`, `thesis`) and with
+//! `INKINE_ORIENTATION_ONCE=none`; the difference divided by 10 × 10 000 samples is
+//! the filter's instructions per sample.
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group};
 use inkine_fusion::frames::world;
 use inkine_fusion::orientation::{HeadingInput, OrientationFilter, Settings, ThesisKalman};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -72,6 +78,92 @@ fn data() -> Data {
     d
 }
 
+/// Our online filter over the whole data set, as a caller would feed it.
+#[inline(never)]
+fn run_inkine(d: &Data, settings: Settings) -> UnitQuaternion<f64> {
+    let mut f = OrientationFilter::new(settings);
+    for k in 0..d.gyro.len() {
+        let mag = HeadingInput::Magnetometer(d.mag[k]);
+        f.update(
+            &d.gyro[k],
+            Some(&d.acc[k]),
+            (k % MAG_EVERY == 0).then_some(&mag),
+            DT,
+        );
+    }
+    f.orientation()
+}
+
+/// VQF 9D over the whole data set (separate gyro, accelerometer and magnetometer rates).
+#[inline(never)]
+fn run_vqf_9d(d: &Data) -> [f64; 4] {
+    let mut v = VQF::new(DT, None, Some(DT * MAG_EVERY as f64), None);
+    for k in 0..d.gyro.len() {
+        let g = d.gyro[k];
+        let a = d.acc[k];
+        v.update_gyr([g.x, g.y, g.z]);
+        v.update_acc([a.x, a.y, a.z]);
+        if k % MAG_EVERY == 0 {
+            let m = d.mag[k];
+            v.update_mag([m.x, m.y, m.z]);
+        }
+    }
+    let q = v.quat_9d();
+    [q.0, q.1, q.2, q.3]
+}
+
+/// VQF 6D over the whole data set.
+#[inline(never)]
+fn run_vqf_6d(d: &Data) -> [f64; 4] {
+    let mut v = VQF::new(DT, None, None, None);
+    for k in 0..d.gyro.len() {
+        let g = d.gyro[k];
+        let a = d.acc[k];
+        v.update([g.x, g.y, g.z], [a.x, a.y, a.z], None);
+    }
+    let q = v.quat_6d();
+    [q.0, q.1, q.2, q.3]
+}
+
+/// The thesis' 4-state filter's time update over the data set.
+#[inline(never)]
+fn run_thesis(d: &Data) -> UnitQuaternion<f64> {
+    let mut k4 = ThesisKalman::new(UnitQuaternion::identity(), 1e-2, 1e-4, 1e-3, DT);
+    for w in &d.gyro {
+        k4.predict(w);
+    }
+    k4.orientation()
+}
+
+/// Runs one filter `reps` times over the data and nothing else, for instruction
+/// counts: `valgrind --tool=callgrind` this once with the filter's name and once with
+/// `none` (the data generation alone); the difference over `reps × 10 000` is the
+/// filter's instructions per sample.
+fn run_once(name: &str, reps: usize) {
+    let d = data();
+    for _ in 0..reps {
+        match name {
+            "inkine9" => {
+                black_box(run_inkine(&d, Settings::default()));
+            }
+            "inkine6" => {
+                black_box(run_inkine(&d, Settings::six_axis()));
+            }
+            "vqf9" => {
+                black_box(run_vqf_9d(&d));
+            }
+            "vqf6" => {
+                black_box(run_vqf_6d(&d));
+            }
+            "thesis" => {
+                black_box(run_thesis(&d));
+            }
+            _ => {}
+        }
+    }
+    black_box(&d);
+}
+
 fn bench(c: &mut Criterion) {
     let d = data();
     let n = d.gyro.len();
@@ -81,60 +173,26 @@ fn bench(c: &mut Criterion) {
         ("inkine 9-axis", Settings::default()),
         ("inkine 6-axis", Settings::six_axis()),
     ] {
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                let mut f = OrientationFilter::new(settings);
-                for k in 0..n {
-                    let mag = HeadingInput::Magnetometer(d.mag[k]);
-                    f.update(
-                        &d.gyro[k],
-                        Some(&d.acc[k]),
-                        (k % MAG_EVERY == 0).then_some(&mag),
-                        DT,
-                    );
-                }
-                black_box(f.orientation())
-            })
-        });
+        group.bench_function(name, |b| b.iter(|| black_box(run_inkine(&d, settings))));
     }
-    group.bench_function("vqf-rs 9-axis", |b| {
-        b.iter(|| {
-            let mut v = VQF::new(DT, None, Some(DT * MAG_EVERY as f64), None);
-            for k in 0..n {
-                let g = d.gyro[k];
-                let a = d.acc[k];
-                v.update_gyr([g.x, g.y, g.z]);
-                v.update_acc([a.x, a.y, a.z]);
-                if k % MAG_EVERY == 0 {
-                    let m = d.mag[k];
-                    v.update_mag([m.x, m.y, m.z]);
-                }
-            }
-            black_box(v.quat_9d().0)
-        })
-    });
-    group.bench_function("vqf-rs 6-axis", |b| {
-        b.iter(|| {
-            let mut v = VQF::new(DT, None, None, None);
-            for k in 0..n {
-                let g = d.gyro[k];
-                let a = d.acc[k];
-                v.update([g.x, g.y, g.z], [a.x, a.y, a.z], None);
-            }
-            black_box(v.quat_6d().0)
-        })
-    });
+    group.bench_function("vqf-rs 9-axis", |b| b.iter(|| black_box(run_vqf_9d(&d))));
+    group.bench_function("vqf-rs 6-axis", |b| b.iter(|| black_box(run_vqf_6d(&d))));
     group.bench_function("thesis 4-state KF", |b| {
-        b.iter(|| {
-            let mut k4 = ThesisKalman::new(UnitQuaternion::identity(), 1e-2, 1e-4, 1e-3, DT);
-            for k in 0..n {
-                k4.predict(&d.gyro[k]);
-            }
-            black_box(k4.orientation())
-        })
+        b.iter(|| black_box(run_thesis(&d)))
     });
     group.finish();
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);
+
+fn main() {
+    // `INKINE_ORIENTATION_ONCE=<inkine9|inkine6|vqf9|vqf6|thesis|none>[:reps]`: see
+    // [`run_once`].
+    if let Ok(spec) = std::env::var("INKINE_ORIENTATION_ONCE") {
+        let (name, reps) = spec.split_once(':').unwrap_or((spec.as_str(), "10"));
+        run_once(name, reps.parse().unwrap_or(10));
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -96,6 +96,33 @@ impl ErrorState {
         innovation * innovation / s
     }
 
+    /// [`ErrorState::update_scalar`] for the measurement `z = sign·x[i] + v` (a unit row
+    /// `h`, what every update of the filter is): `P·h` is a column of `P` and `h·P·h`
+    /// a diagonal entry, the same arithmetic as the general form without its products
+    /// by zero.
+    #[inline]
+    pub fn update_unit(
+        &mut self,
+        i: usize,
+        sign: f64,
+        residual: f64,
+        r: f64,
+        update_bias: bool,
+    ) -> f64 {
+        if !update_bias {
+            return self.update_scalar(&unit_row(i, sign), residual, r, false);
+        }
+        let ph = self.p.column(i) * sign;
+        let s = self.p[(i, i)] + r;
+        if !(s > 0.0 && s.is_finite() && residual.is_finite()) {
+            return f64::INFINITY;
+        }
+        let innovation = residual - sign * self.x[i];
+        self.x += (ph / s) * innovation;
+        self.p -= ph * (ph.transpose() / s);
+        innovation * innovation / s
+    }
+
     /// Takes the accumulated correction and zeroes it (the reset after applying it).
     pub fn take_correction(&mut self) -> (Vector3<f64>, Vector3<f64>) {
         let a = self.x.fixed_rows::<3>(0).into_owned();
@@ -127,6 +154,24 @@ mod tests {
         let dense = f * e.p * f.transpose();
         e.propagate(&s, 0.01, 0.0, 0.0);
         assert!((e.p - dense).norm() < 1e-15);
+    }
+
+    #[test]
+    fn unit_update_matches_the_general_form() {
+        let mut a = ErrorState::new(Vector3::new(1e-2, 2e-2, 3e-3), 1e-3);
+        a.p[(0, 4)] = 2e-4;
+        a.p[(4, 0)] = 2e-4;
+        a.p[(2, 5)] = -1e-4;
+        a.p[(5, 2)] = -1e-4;
+        a.x[2] = 0.01;
+        let mut b = a;
+        for (i, sign) in [(2, 1.0), (0, -1.0), (1, 1.0), (4, 1.0)] {
+            let ca = a.update_scalar(&unit_row(i, sign), 0.03, 1e-3, true);
+            let cb = b.update_unit(i, sign, 0.03, 1e-3, true);
+            assert!((ca - cb).abs() <= 1e-12 * ca.abs());
+            assert!((a.x - b.x).norm() <= 1e-15 && (a.p - b.p).norm() <= 1e-15);
+        }
+        assert!(b.update_unit(0, 1.0, f64::NAN, 1.0, true).is_infinite());
     }
 
     #[test]

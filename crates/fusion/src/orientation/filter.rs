@@ -10,13 +10,14 @@
 //! ([`super::covariance`]), so the quaternion stays unit and q ≡ −q never matters.
 //!
 //! Per gyro sample the work is one quaternion product, one rotation matrix and a few
-//! sums; the covariance is propagated and updated once per accelerometer window or
-//! heading sample.
+//! sums, with no square root, trigonometry or heap; the covariance is propagated and
+//! updated once per accelerometer window or heading sample. Rates and |f| are gated
+//! on their squares against thresholds squared once, in [`Derived`].
 
 use inkine_frames::{Orientation, world};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
-use super::covariance::{ErrorState, unit_row};
+use super::covariance::ErrorState;
 use super::initial::{HeadingInput, heading_residual, shortest_arc};
 use super::integrate::{interval_increment, rotation_increment};
 use super::magnetic::{MagVerdict, MagneticReference};
@@ -29,12 +30,54 @@ const FIRST_FIX_STD_RAD: f64 = 0.1;
 /// that the rest detector calls still.
 const REST_RATE_FLOOR_RAD_S: f64 = 2e-3;
 
+/// What the per-sample gates and the updates need from [`Settings`], computed once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Derived {
+    /// [`Settings::gravity_max_rate_rad_s`]², rad²/s².
+    gravity_max_rate_sq: f64,
+    /// The high-g gate on |f|², m²/s⁴: `(g·(1 ∓ gate))²`.
+    acc_norm_sq_lo: f64,
+    acc_norm_sq_hi: f64,
+    /// `(acc_noise / g)²`, the per-sample accelerometer direction variance, rad².
+    acc_dir_var: f64,
+    /// [`Settings::gravity_noise_floor_rad`]², rad².
+    gravity_floor_var: f64,
+    /// [`Settings::heading_noise_rad`]², rad².
+    heading_var: f64,
+    /// σ_g², rad²/s² per Hz.
+    gyro_var_rate: f64,
+    /// σ_b² when a bias estimate runs, else 0, rad²/s³.
+    bias_walk_rate: f64,
+}
+
+impl Derived {
+    fn new(s: &Settings) -> Self {
+        let g = world::STANDARD_GRAVITY_M_S2;
+        let lo = (g * (1.0 - s.gravity_gate)).max(0.0);
+        Self {
+            gravity_max_rate_sq: s.gravity_max_rate_rad_s * s.gravity_max_rate_rad_s,
+            acc_norm_sq_lo: lo * lo,
+            acc_norm_sq_hi: (g * (1.0 + s.gravity_gate)).powi(2),
+            acc_dir_var: (s.acc_noise_m_s2 / g).powi(2),
+            gravity_floor_var: s.gravity_noise_floor_rad.powi(2),
+            heading_var: s.heading_noise_rad.powi(2),
+            gyro_var_rate: s.gyro_noise_density_rad_s_sqrt_hz.powi(2),
+            bias_walk_rate: if s.rest_bias_estimation || s.motion_bias_estimation {
+                s.gyro_bias_random_walk_rad_s_sqrt_s.powi(2)
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
 /// One node's orientation filter. Create with [`OrientationFilter::new`], feed with
 /// [`OrientationFilter::update`] (or the per-sensor methods for separate rates), read
 /// [`OrientationFilter::orientation`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct OrientationFilter {
     settings: Settings,
+    derived: Derived,
     q: Orientation,
     r: Matrix3<f64>,
     bias_rad_s: Vector3<f64>,
@@ -50,14 +93,18 @@ pub struct OrientationFilter {
     rest: RestDetector,
     mag_ref: MagneticReference,
     since_heading_s: f64,
-    last_rate_rad_s: f64,
-    /// The previous raw gyro sample, for trapezoidal integration.
-    prev_gyro_rad_s: Option<Vector3<f64>>,
-    /// The raw gyro sample before that and the step after it, s, for the midpoint
-    /// parabola (used when the steps are equal).
-    prev2_gyro_rad_s: Option<(Vector3<f64>, f64)>,
-    /// Largest bias-corrected rate since the previous heading sample, rad/s.
-    max_rate_since_heading_rad_s: f64,
+    /// Squared bias-corrected rate of the last gyro sample, rad²/s².
+    last_rate_sq: f64,
+    /// The last two raw gyro samples `[ω₋₁, ω₀]`, for integrating instantaneous
+    /// rates: ω₀ for the trapezoid, both for the parabola (used when the steps are
+    /// equal). Plain fields rather than options: they are read every sample.
+    gyro_hist_rad_s: [Vector3<f64>; 2],
+    /// How many of them are known, 0–2.
+    gyro_hist_len: u8,
+    /// The step from ω₋₁ to ω₀, s.
+    gyro_hist_step_s: f64,
+    /// Largest squared bias-corrected rate since the previous heading sample, rad²/s².
+    max_rate_sq_since_heading: f64,
     tilt_known: bool,
     heading_known: bool,
     /// A heading sample that arrived before the tilt was known, used as soon as it is.
@@ -73,6 +120,7 @@ impl OrientationFilter {
         let pi2 = core::f64::consts::PI * core::f64::consts::PI;
         Self {
             settings,
+            derived: Derived::new(&settings),
             q: UnitQuaternion::identity(),
             r: Matrix3::identity(),
             bias_rad_s: Vector3::zeros(),
@@ -91,10 +139,11 @@ impl OrientationFilter {
             ),
             mag_ref: MagneticReference::default(),
             since_heading_s: 0.0,
-            last_rate_rad_s: 0.0,
-            prev_gyro_rad_s: None,
-            prev2_gyro_rad_s: None,
-            max_rate_since_heading_rad_s: 0.0,
+            last_rate_sq: 0.0,
+            gyro_hist_rad_s: [Vector3::zeros(); 2],
+            gyro_hist_len: 0,
+            gyro_hist_step_s: 0.0,
+            max_rate_sq_since_heading: 0.0,
             tilt_known: false,
             heading_known: false,
             pending_heading: None,
@@ -155,25 +204,30 @@ impl OrientationFilter {
     }
 
     /// Propagates with one gyro sample (rad/s, node axes) over `dt_s`.
+    #[inline]
     pub fn update_gyro(&mut self, gyro_rad_s: &Vector3<f64>, dt_s: f64) {
-        if !(dt_s > 0.0 && dt_s.is_finite() && gyro_rad_s.iter().all(|v| v.is_finite())) {
+        // The bias is finite, so |ω − b|² is finite exactly when every component is
+        // (or one is beyond 1e154 rad/s, as invalid): one test of a value needed anyway.
+        let omega = gyro_rad_s - self.bias_rad_s;
+        let rate_sq = omega.norm_squared();
+        if !(dt_s > 0.0 && dt_s.is_finite() && rate_sq.is_finite()) {
             self.counters.invalid_samples += 1;
             return;
         }
-        let omega = gyro_rad_s - self.bias_rad_s;
-        let prev = self.prev_gyro_rad_s.replace(*gyro_rad_s);
-        let prev2 = core::mem::replace(&mut self.prev2_gyro_rad_s, prev.map(|p| (p, dt_s)));
-        let increment = match prev {
-            Some(p) if self.settings.trapezoidal_gyro => {
-                let w0 = p - self.bias_rad_s;
-                // The parabola needs equal steps (a lost record lengthens one).
-                let before = prev2
-                    .filter(|(_, step)| (step - dt_s).abs() <= 1e-9 * dt_s)
-                    .map(|(w, _)| w - self.bias_rad_s);
-                interval_increment(before.as_ref(), &w0, &omega, dt_s)
-            }
-            _ => rotation_increment(&omega, dt_s),
+        let [h_before, h_prev] = self.gyro_hist_rad_s;
+        let increment = if self.settings.trapezoidal_gyro && self.gyro_hist_len > 0 {
+            let w0 = h_prev - self.bias_rad_s;
+            // The parabola needs equal steps (a lost record lengthens one).
+            let before = (self.gyro_hist_len > 1
+                && (self.gyro_hist_step_s - dt_s).abs() <= 1e-9 * dt_s)
+                .then(|| h_before - self.bias_rad_s);
+            interval_increment(before.as_ref(), &w0, &omega, dt_s)
+        } else {
+            rotation_increment(&omega, dt_s)
         };
+        self.gyro_hist_rad_s = [h_prev, *gyro_rad_s];
+        self.gyro_hist_step_s = dt_s;
+        self.gyro_hist_len = (self.gyro_hist_len + 1).min(2);
         self.q *= increment;
         self.q.renormalize_fast();
         self.r = self.q.to_rotation_matrix().into_inner();
@@ -181,35 +235,38 @@ impl OrientationFilter {
         self.t_sum += dt_s;
         self.acc_elapsed_s += dt_s;
         self.since_heading_s += dt_s;
-        self.last_rate_rad_s = omega.norm();
-        if self.last_rate_rad_s > self.settings.gravity_max_rate_rad_s {
-            self.acc_in_gate = false;
+        self.last_rate_sq = rate_sq;
+        // `&=` rather than a branch: the gate is a mask, not a rare event.
+        self.acc_in_gate &= rate_sq <= self.derived.gravity_max_rate_sq;
+        self.max_rate_sq_since_heading = self.max_rate_sq_since_heading.max(rate_sq);
+        if let Some(w) = self.rest.add_gyro(gyro_rad_s, dt_s) {
+            self.rest_window(&w);
         }
-        self.max_rate_since_heading_rad_s =
-            self.max_rate_since_heading_rad_s.max(self.last_rate_rad_s);
-        let rest = self.rest.add_gyro(gyro_rad_s, dt_s);
         self.flags.at_rest = self.rest.at_rest();
-        if let Some(w) = rest
-            && self.settings.rest_bias_estimation
-        {
-            self.propagate();
-            let r = w.gyro_var / f64::from(w.samples) + REST_RATE_FLOOR_RAD_S.powi(2);
-            for i in 0..3 {
-                let residual = w.mean_gyro_rad_s[i] - self.bias_rad_s[i];
-                self.err
-                    .update_scalar(&unit_row(3 + i, 1.0), residual, r, true);
-            }
-            self.apply_correction();
-            self.counters.rest_updates += 1;
+    }
+
+    /// A completed rest window: the zero-rate update of the bias.
+    #[cold]
+    fn rest_window(&mut self, w: &super::RestWindow) {
+        if !self.settings.rest_bias_estimation {
+            return;
         }
+        self.propagate();
+        let r = w.gyro_var / f64::from(w.samples) + REST_RATE_FLOOR_RAD_S.powi(2);
+        for i in 0..3 {
+            let residual = w.mean_gyro_rad_s[i] - self.bias_rad_s[i];
+            self.err.update_unit(3 + i, 1.0, residual, r, true);
+        }
+        self.apply_correction();
+        self.counters.rest_updates += 1;
     }
 
     /// Sets the previous gyro sample (rad/s) without integrating: the other end of the
     /// first interval for trapezoidal integration.
     pub fn prime_gyro(&mut self, gyro_rad_s: &Vector3<f64>) {
         if gyro_rad_s.iter().all(|v| v.is_finite()) {
-            self.prev_gyro_rad_s = Some(*gyro_rad_s);
-            self.prev2_gyro_rad_s = None;
+            self.gyro_hist_rad_s[1] = *gyro_rad_s;
+            self.gyro_hist_len = 1;
         }
     }
 
@@ -223,16 +280,18 @@ impl OrientationFilter {
 
     /// Adds one accelerometer sample (specific force, m/s², node axes). A gravity
     /// update runs when the window ([`Settings::acc_window_s`]) is complete.
+    #[inline]
     pub fn update_acc(&mut self, acc_m_s2: &Vector3<f64>) {
-        if !acc_m_s2.iter().all(|v| v.is_finite()) {
+        // |f|² is finite exactly when every component is (or one is beyond 1e154).
+        let f_sq = acc_m_s2.norm_squared();
+        if !f_sq.is_finite() {
             self.counters.invalid_samples += 1;
             return;
         }
         self.rest.add_acc(acc_m_s2);
-        let g = world::STANDARD_GRAVITY_M_S2;
-        if (acc_m_s2.norm() - g).abs() > self.settings.gravity_gate * g {
-            self.acc_in_gate = false;
-        }
+        // |f| within gate·g of g, on squares (no square root per sample).
+        self.acc_in_gate &=
+            f_sq >= self.derived.acc_norm_sq_lo && f_sq <= self.derived.acc_norm_sq_hi;
         self.acc_sum_world += self.r * acc_m_s2;
         self.acc_n += 1;
         if self.acc_elapsed_s + 1e-12 >= self.settings.acc_window_s {
@@ -240,6 +299,7 @@ impl OrientationFilter {
         }
     }
 
+    #[inline(never)]
     fn finish_acc_window(&mut self) {
         let g = world::STANDARD_GRAVITY_M_S2;
         let n = self.acc_n;
@@ -274,8 +334,9 @@ impl OrientationFilter {
         }
         self.propagate();
         let s = &self.settings;
-        let r = (s.acc_noise_m_s2 / g).powi(2) / f64::from(n)
-            + s.gravity_noise_floor_rad.powi(2)
+        let d = &self.derived;
+        let r = d.acc_dir_var / f64::from(n)
+            + d.gravity_floor_var
             + (s.gravity_dynamic_noise_rad * (norm - g).abs() / g).powi(2);
         let bias = s.motion_bias_estimation;
         // up_est ≈ ŷ + ŷ × δθ = (δθ_z, 0, −δθ_x).
@@ -292,20 +353,21 @@ impl OrientationFilter {
                 return;
             }
         }
-        self.err.update_scalar(&unit_row(2, 1.0), up_est.x, r, bias);
-        self.err
-            .update_scalar(&unit_row(0, -1.0), up_est.z, r, bias);
+        self.err.update_unit(2, 1.0, up_est.x, r, bias);
+        self.err.update_unit(0, -1.0, up_est.z, r, bias);
         self.apply_correction();
         self.counters.gravity_updates += 1;
     }
 
     /// Fuses one heading sample: a raw magnetometer reading (9-axis) or a compass
     /// reading, whichever the settings' [`HeadingSource`] names; others are ignored.
+    #[inline(never)]
     pub fn update_heading(&mut self, heading: &HeadingInput) {
         let dt_since = core::mem::replace(&mut self.since_heading_s, 0.0);
+        let last_rate = self.last_rate_sq.sqrt();
         let max_rate =
-            core::mem::replace(&mut self.max_rate_since_heading_rad_s, self.last_rate_rad_s);
-        let blur = max_rate.max(self.last_rate_rad_s) * self.settings.heading_latency_s;
+            core::mem::replace(&mut self.max_rate_sq_since_heading, self.last_rate_sq).sqrt();
+        let blur = max_rate.max(last_rate) * self.settings.heading_latency_s;
         let sharp = blur <= self.settings.max_heading_blur_rad;
         let usable = match (self.settings.heading_source, heading) {
             (HeadingSource::Magnetometer, HeadingInput::Magnetometer(m)) => {
@@ -346,7 +408,7 @@ impl OrientationFilter {
                 }
                 !self.flags.gravity_rejected
                     && sharp
-                    && max_rate.max(self.last_rate_rad_s) < self.settings.compass_max_rate_rad_s
+                    && max_rate.max(last_rate) < self.settings.compass_max_rate_rad_s
             }
             _ => return,
         };
@@ -371,27 +433,18 @@ impl OrientationFilter {
             return;
         }
         self.propagate();
-        let r = self.settings.heading_noise_rad.powi(2) + blur * blur;
+        let r = self.derived.heading_var + blur * blur;
         let bias = self.settings.motion_bias_estimation;
-        self.err.update_scalar(&unit_row(1, 1.0), residual, r, bias);
+        self.err.update_unit(1, 1.0, residual, r, bias);
         self.apply_correction();
     }
 
     /// Brings the covariance up to the present with the accumulated gyro run.
     fn propagate(&mut self) {
         if self.t_sum > 0.0 {
-            let s = &self.settings;
-            let bias_walk = if s.rest_bias_estimation || s.motion_bias_estimation {
-                s.gyro_bias_random_walk_rad_s_sqrt_s.powi(2)
-            } else {
-                0.0
-            };
-            self.err.propagate(
-                &self.s_sum,
-                self.t_sum,
-                s.gyro_noise_density_rad_s_sqrt_hz.powi(2),
-                bias_walk,
-            );
+            let d = &self.derived;
+            self.err
+                .propagate(&self.s_sum, self.t_sum, d.gyro_var_rate, d.bias_walk_rate);
         }
         self.s_sum = Matrix3::zeros();
         self.t_sum = 0.0;
@@ -400,7 +453,8 @@ impl OrientationFilter {
     /// Applies and resets the accumulated error-state correction.
     fn apply_correction(&mut self) {
         let (dtheta, dbias) = self.err.take_correction();
-        self.q = inkine_frames::from_rotation_vector(&dtheta) * self.q;
+        // exp(δθ/2) by its series for the small corrections of a running filter.
+        self.q = rotation_increment(&dtheta, 1.0) * self.q;
         self.q.renormalize();
         self.r = self.q.to_rotation_matrix().into_inner();
         self.bias_rad_s += dbias;

@@ -17,8 +17,14 @@ pub fn rotation_increment(omega_body_rad_s: &Vector3<f64>, dt_s: f64) -> UnitQua
     let t2 = half.norm_squared();
     let (c, s_over_t) = if t2 < 0.01 {
         // cos t and sin t / t to t⁸ / t⁸·t: relative error below 3e-15 for t < 0.1.
-        let c = 1.0 - t2 / 2.0 * (1.0 - t2 / 12.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0)));
-        let s = 1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0)));
+        // Products by the reciprocals (folded at compile time), not divisions: the
+        // Horner chains are the step's critical path, and a division is ~4× slower.
+        let c = 1.0
+            - t2 * (1.0 / 2.0)
+                * (1.0 - t2 * (1.0 / 12.0) * (1.0 - t2 * (1.0 / 30.0) * (1.0 - t2 * (1.0 / 56.0))));
+        let s = 1.0
+            - t2 * (1.0 / 6.0)
+                * (1.0 - t2 * (1.0 / 20.0) * (1.0 - t2 * (1.0 / 42.0) * (1.0 - t2 * (1.0 / 72.0))));
         (c, s)
     } else {
         let t = t2.sqrt();
@@ -48,13 +54,16 @@ pub fn interval_increment(
 ) -> UnitQuaternion<f64> {
     let phi = match before {
         Some(p) => {
-            let mid = p * -0.125 + w0 * 0.75 + w1 * 0.375;
-            let k = dt_s / 24.0;
-            let d1 = (w0 * 5.0 + mid * 8.0 - w1) * k;
-            let d2 = (mid * 8.0 + w1 * 5.0 - w0) * k;
+            // ω_m substituted: Δθ₁ = (−ω₋₁ + 11ω₀ + 2ω₁)·Δt/24,
+            // Δθ₂ = (−ω₋₁ + 5ω₀ + 8ω₁)·Δt/24, and Δθ₁ + Δθ₂ = (−ω₋₁ + 8ω₀ + 5ω₁)·Δt/12
+            // (fewer products than through ω_m, the same values).
+            let k = dt_s * (1.0 / 24.0);
+            let common = w0 * 5.0 - p;
+            let d1 = (common + w0 * 6.0 + w1 * 2.0) * k;
+            let d2 = (common + w1 * 8.0) * k;
             d1 + d2 + d1.cross(&d2) * (2.0 / 3.0)
         }
-        None => (w0 + w1) * (0.5 * dt_s) + w0.cross(w1) * (dt_s * dt_s / 12.0),
+        None => (w0 + w1) * (0.5 * dt_s) + w0.cross(w1) * (dt_s * dt_s * (1.0 / 12.0)),
     };
     rotation_increment(&phi, 1.0)
 }

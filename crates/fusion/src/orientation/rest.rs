@@ -17,6 +17,7 @@ struct Moments {
 }
 
 impl Moments {
+    #[inline(always)]
     fn add(&mut self, v: &Vector3<f64>) {
         self.n += 1;
         self.sum += v;
@@ -54,6 +55,8 @@ pub struct RestDetector {
     gyro_std_rad_s: f64,
     acc_std_m_s2: f64,
     elapsed_s: f64,
+    /// When the next half-window event is due (`elapsed_s` reaching it), s.
+    next_event_s: f64,
     gyro: Moments,
     /// The gyro moments of the window's first half, for the trend test.
     gyro_first_half: Option<Moments>,
@@ -70,6 +73,7 @@ impl RestDetector {
             gyro_std_rad_s,
             acc_std_m_s2,
             elapsed_s: 0.0,
+            next_event_s: 0.5 * window_s,
             gyro: Moments::default(),
             gyro_first_half: None,
             acc: Moments::default(),
@@ -83,19 +87,33 @@ impl RestDetector {
     }
 
     /// Adds an accelerometer sample to the current window.
+    #[inline]
     pub fn add_acc(&mut self, acc_m_s2: &Vector3<f64>) {
         self.acc.add(acc_m_s2);
     }
 
     /// Adds a gyro sample; returns the window's statistics when it completes as rest.
+    #[inline]
     pub fn add_gyro(&mut self, gyro_rad_s: &Vector3<f64>, dt_s: f64) -> Option<RestWindow> {
         self.gyro.add(gyro_rad_s);
         self.elapsed_s += dt_s;
-        if self.gyro_first_half.is_none() && self.elapsed_s >= self.window_s / 2.0 {
-            self.gyro_first_half = Some(self.gyro);
-        }
-        if self.elapsed_s < self.window_s {
+        if self.elapsed_s < self.next_event_s {
             return None;
+        }
+        self.event()
+    }
+
+    /// The window's half time (the first half's moments are kept) or its end (the
+    /// verdict): twice per window, out of the per-sample path.
+    #[cold]
+    #[inline(never)]
+    fn event(&mut self) -> Option<RestWindow> {
+        if self.gyro_first_half.is_none() {
+            self.gyro_first_half = Some(self.gyro);
+            self.next_event_s = self.window_s;
+            if self.elapsed_s < self.window_s {
+                return None;
+            }
         }
         let g_std = self.gyro.max_std();
         // The trend test: the two halves' means agree within the noise. A window where
@@ -124,6 +142,7 @@ impl RestDetector {
         self.elapsed_s = 0.0;
         self.gyro = Moments::default();
         self.gyro_first_half = None;
+        self.next_event_s = 0.5 * self.window_s;
         self.acc = Moments::default();
         rest.then_some(out)
     }
