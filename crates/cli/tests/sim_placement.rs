@@ -2,7 +2,7 @@
 //! measured → `import` → `calibrate` → `fuse`, through the real binary, against
 //! the simulator's exact joint loads at the fused samples' instants: the arm's
 //! peak joint force and moment (shoulder, elbow, wrist) within 10 % of the
-//! truth's (the end-to-end threshold), which the default placement
+//! truth's (the end-to-end threshold), which the former default placement
 //! alone missed by 16–22 % at the shoulder and elbow. The session's nodes carry
 //! their bench calibration (the turn-on bias of the session is not in it, as in
 //! a real bench calibration) and their true mounting.
@@ -20,7 +20,6 @@ fn peak(v: impl Iterator<Item = f64>) -> f64 {
 }
 
 #[test]
-#[ignore = "the committed sim's pitch releases ~20 ms after its peak hand speed, where the fusion releases the ball (wrist 26-33 %, shoulder moment 14 %); with the re-timed pitch every arm peak is within 2-3.7 %"]
 fn simulated_session_with_its_measured_placement_gives_arm_peaks_within_10_percent() {
     let tmp = tempfile::tempdir().unwrap();
     let sim = tmp.path().join("sim");

@@ -12,7 +12,7 @@ use super::series::{FusionMode, FusionOutput, SegmentInstant, SeriesRecorder};
 use crate::skeleton::{RootMount, Skeleton};
 
 /// Settings shared by every fusion path.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KineticsSettings {
     /// Zero-phase low-pass of the gyro before it is differentiated for α, Hz; `None`
     /// differentiates the raw samples. The ragdoll-method note measured 30–40 % less α
@@ -20,11 +20,18 @@ pub struct KineticsSettings {
     pub alpha_lowpass_hz: Option<f64>,
     /// The ball of a pitch: a skeleton that holds nothing (`held` is `None`) carries it
     /// in the hand until the input's release sample or, without one, until the peak hand
-    /// speed ([`super::held::carried`]). `None` fuses an empty hand. Default: `None`
-    /// until the re-timed simulator pitch lands (the committed one releases ~20 ms after
-    /// its peak hand speed, so a ball released there costs the wrist 26–33 % of its
-    /// peak); then `Some(Ball::BASEBALL)`.
+    /// speed ([`super::held::carried`]). `None` fuses an empty hand. Default: a
+    /// regulation baseball.
     pub pitch_ball: Option<Ball>,
+}
+
+impl Default for KineticsSettings {
+    fn default() -> Self {
+        Self {
+            alpha_lowpass_hz: None,
+            pitch_ball: Some(Ball::BASEBALL),
+        }
+    }
 }
 
 /// ω̇ in node axes for every node (optionally from the low-passed gyro).

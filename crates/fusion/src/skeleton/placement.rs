@@ -270,11 +270,8 @@ impl SessionPlacement {
     /// faces: upper-arm node 0.18 m down the humerus and 4 cm lateral, forearm node
     /// 0.17 m from the elbow and 4 cm dorsal, hand node 5 cm from the wrist and 2 cm
     /// dorsal, chest node 8 cm below the notch and 10 cm in front, waist node 0.35 m
-    /// below it and 12 cm in front. It is the default while the committed simulator's
-    /// pitch releases the ball ~20 ms after its peak hand speed (the fusion's release):
-    /// there these distances happen to offset the ball missing from the loads before
-    /// release, so the demo's figures stay where they were. [`SessionPlacement::typical`]
-    /// is the placement to use with measurements missing once the re-timed pitch lands.
+    /// below it and 12 cm in front. Kept for comparisons: on the simulator's pitch it
+    /// puts the arm's peak loads 16–22 % off.
     pub fn legacy() -> Self {
         Self {
             upper_arm: NodeSite::new(0.18, 0.04, Face::Lateral),
@@ -287,9 +284,9 @@ impl SessionPlacement {
 }
 
 impl Default for SessionPlacement {
-    /// [`SessionPlacement::legacy`] (see there why not yet the typical placement).
+    /// The typical placement on the default athlete ([`Anthropometrics::default`]).
     fn default() -> Self {
-        Self::legacy()
+        Self::typical(&Anthropometrics::default())
     }
 }
 
