@@ -126,8 +126,8 @@ fn skeleton_of(
         },
         ..default
     };
-    // SESSION_DATA's measured node sites, the default ones for the rest
-    let placement = crate::people::fusion_placement(&session.info.placement);
+    // SESSION_DATA's measured node sites, the typical ones on this athlete for the rest
+    let placement = crate::people::fusion_placement(&session.info.placement, &anthro);
     let skeleton = Skeleton::pitcher(&anthro, BodyTable::DeLeva, &placement)
         .with_context(|| format!("player {}", player.id))?;
     Ok((skeleton, anthro.handedness))

@@ -303,7 +303,10 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
 /// measured.
 ///
 /// [`SessionPlacement::default`]: inkine_fusion::skeleton::SessionPlacement::default
-pub fn fusion_placement(p: &NodePlacement) -> inkine_fusion::skeleton::SessionPlacement {
+pub fn fusion_placement(
+    p: &NodePlacement,
+    anthro: &inkine_fusion::skeleton::Anthropometrics,
+) -> inkine_fusion::skeleton::SessionPlacement {
     use inkine_fusion::skeleton::{Face, NodeSite, SessionPlacement};
     let face = |f: NodeFace| match f {
         NodeFace::Anterior => Face::Anterior,
@@ -319,7 +322,8 @@ pub fn fusion_placement(p: &NodePlacement) -> inkine_fusion::skeleton::SessionPl
         standoff_m: standoff.unwrap_or(typical.standoff_m),
         face: f.map_or(typical.face, face),
     };
-    let t = SessionPlacement::default();
+    // the typical sites scaled to this athlete's segments
+    let t = SessionPlacement::typical(anthro);
     let chest = site(
         t.chest,
         p.dist_sternum_to_node_m,
@@ -393,12 +397,31 @@ pub fn node(db: &Path, cmd: NodeCommand) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use inkine_fusion::skeleton::{Face, SessionPlacement};
+    use inkine_fusion::skeleton::{Anthropometrics, Face, SessionPlacement};
+
+    #[test]
+    fn unmeasured_sites_scale_with_the_athlete() {
+        let default = Anthropometrics::default();
+        let long_arms = Anthropometrics {
+            upper_arm_m: default.upper_arm_m * 1.1,
+            forearm_m: default.forearm_m * 1.1,
+            ..default
+        };
+        let typical = fusion_placement(&NodePlacement::default(), &default);
+        let scaled = fusion_placement(&NodePlacement::default(), &long_arms);
+        assert!((scaled.upper_arm.along_m - 1.1 * typical.upper_arm.along_m).abs() < 1e-12);
+        assert!((scaled.forearm.along_m - 1.1 * typical.forearm.along_m).abs() < 1e-12);
+        assert_eq!(scaled.upper_arm.standoff_m, typical.upper_arm.standoff_m);
+    }
 
     #[test]
     fn unmeasured_sites_are_the_default_and_measured_ones_win() {
         let typical = SessionPlacement::default();
-        assert_eq!(fusion_placement(&NodePlacement::default()), typical);
+        let athlete = Anthropometrics::default();
+        assert_eq!(
+            fusion_placement(&NodePlacement::default(), &athlete),
+            typical
+        );
         let measured = NodePlacement {
             dist_forearm_to_node_m: Some(0.2),
             standoff_waist_node_m: Some(0.09),
@@ -406,7 +429,7 @@ mod tests {
             dist_sternum_to_node_m: Some(typical.chest.along_m + 0.02),
             ..NodePlacement::default()
         };
-        let f = fusion_placement(&measured);
+        let f = fusion_placement(&measured, &athlete);
         assert_eq!(f.forearm.along_m, 0.2);
         assert_eq!(f.forearm.face, typical.forearm.face);
         assert_eq!((f.waist.standoff_m, f.waist.face), (0.09, Face::Anterior));
