@@ -72,25 +72,25 @@ fn args(v: &[String]) -> Vec<&str> {
 fn rig_recordings_give_the_true_calibration_and_the_pose_the_placement() {
     let tmp = tempfile::tempdir().unwrap();
     let sim = tmp.path().join("sim");
-    let out = inkine()
-        .args(["sim", "--out"])
-        .arg(&sim)
-        .args(["--gestures", "1", "--no-truth", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let db = tmp.path().join("t.db");
+    let written = json(
+        &db,
+        &[
+            "sim",
+            "--out",
+            sim.to_str().unwrap(),
+            "--gestures",
+            "1",
+            "--no-truth",
+            "--json",
+        ],
     );
-    let written: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(written["rig_sheets"].as_array().unwrap().len(), 5);
     assert_eq!(written["alignment_images"].as_array().unwrap().len(), 5);
     let scenario: Scenario =
         serde_json::from_str(&std::fs::read_to_string(sim.join("scenario.json")).unwrap()).unwrap();
     let session = scenario.build();
 
-    let db = tmp.path().join("t.db");
     ok(&db, &["init"]);
 
     // Bad input first: nothing may be stored by any of it.

@@ -23,19 +23,22 @@ fn peak(v: impl Iterator<Item = f64>) -> f64 {
 fn simulated_session_with_its_measured_placement_gives_arm_peaks_within_10_percent() {
     let tmp = tempfile::tempdir().unwrap();
     let sim = tmp.path().join("sim");
-    let out = inkine()
-        .args(["sim", "--out"])
-        .arg(&sim)
-        .args(["--gestures", "1", "--no-truth", "--no-rig", "--seed", "3"])
-        .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let db = tmp.path().join("t.db");
+    let written = json(
+        &db,
+        &[
+            "sim",
+            "--out",
+            sim.to_str().unwrap(),
+            "--gestures",
+            "1",
+            "--no-truth",
+            "--no-rig",
+            "--seed",
+            "3",
+            "--json",
+        ],
     );
-    let written: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let flags: Vec<String> = written["session_add_flags"]
         .as_array()
         .expect("the measured placement's flags")
@@ -46,7 +49,6 @@ fn simulated_session_with_its_measured_placement_gives_arm_peaks_within_10_perce
     let placement = &written["placement"];
     assert_eq!(placement["waist"]["face"], "Posterior");
 
-    let db = tmp.path().join("t.db");
     ok(&db, &["init"]);
     ok(
         &db,
