@@ -398,6 +398,16 @@ impl NodeFrames {
         b0 + (t_ms - self.windows[i].start_ms) as f64 * rate
     }
 
+    /// The window node time `t_ms` falls in and its base-station time, s;
+    /// counts it in `outside` if it falls in none.
+    fn place(&self, t_ms: u64, outside: &mut u64) -> Option<(usize, f64)> {
+        let found = window_of(&self.windows, t_ms).map(|i| (i, self.base_s(i, t_ms)));
+        if found.is_none() {
+            *outside += 1;
+        }
+        found
+    }
+
     /// Sorts a decoded block's samples into the windows (times shifted by
     /// `shift_ms`); counts the ones outside every window.
     fn collect(&mut self, c: &BlockColumns, shift_ms: u64, outside: &mut u64) {
@@ -406,8 +416,7 @@ impl NodeFrames {
             let [ax, ay, az] = imu.acc();
             for (k, &t) in imu.time_ms().iter().enumerate() {
                 let t = t + shift_ms;
-                let Some(i) = window_of(&self.windows, t) else {
-                    *outside += 1;
+                let Some((i, base)) = self.place(t, outside) else {
                     continue;
                 };
                 let sample = RawImuSample {
@@ -415,7 +424,6 @@ impl NodeFrames {
                     gyro_counts: [gp[k], gr[k], gy[k]],
                     acc_counts: [ax[k], ay[k], az[k]],
                 };
-                let base = self.base_s(i, t);
                 let bucket = &mut self.buckets[i];
                 if high {
                     bucket.high.push((base, sample));
@@ -427,11 +435,9 @@ impl NodeFrames {
         let cc = &c.compass;
         for (k, &t) in cc.time_ms().iter().enumerate() {
             let t = t + shift_ms;
-            let Some(i) = window_of(&self.windows, t) else {
-                *outside += 1;
+            let Some((i, base)) = self.place(t, outside) else {
                 continue;
             };
-            let base = self.base_s(i, t);
             self.buckets[i].compass.push((
                 base,
                 RawCompassSample {
@@ -447,11 +453,9 @@ impl NodeFrames {
                 continue;
             };
             let t = t + shift_ms;
-            let Some(i) = window_of(&self.windows, t) else {
-                *outside += 1;
+            let Some((i, base)) = self.place(t, outside) else {
                 continue;
             };
-            let base = self.base_s(i, t);
             self.buckets[i].mag.push((
                 base,
                 RawMagSample {
