@@ -478,6 +478,14 @@ enum Ref {
 }
 
 impl Ref {
+    /// A turntable or drill run about `axis` (its sign applied to the tachometer).
+    fn rate(axis: RigAxis, tachometer_rpm: f64, stripes: u32) -> Self {
+        Ref::Rate {
+            tach_per_min: axis.sign() * tachometer_rpm,
+            stripes,
+        }
+    }
+
     fn is_zero(&self) -> bool {
         match *self {
             Ref::Pose { g } => g == 0.0,
@@ -560,6 +568,12 @@ pub fn fit_rig(
             let counts = |sensor: Sensor, axis: usize| {
                 channel_counts(rec.records, node, sensor, axis, start_ms..end_ms)
             };
+            let mut add = |sensor: Sensor, axis: usize, reference: Ref| {
+                points[sensor_index(sensor)][axis].push(Point {
+                    reference,
+                    counts: counts(sensor, axis),
+                });
+            };
             match step.reference {
                 RigReference::Static { axis, g } => {
                     let c = counts(Sensor::LowAcc, axis.axis);
@@ -583,15 +597,11 @@ pub fn fit_rig(
                     axis,
                     tachometer_rpm,
                     stripes,
-                } => {
-                    points[sensor_index(Sensor::LowGyro)][axis.axis].push(Point {
-                        reference: Ref::Rate {
-                            tach_per_min: axis.sign() * tachometer_rpm,
-                            stripes,
-                        },
-                        counts: counts(Sensor::LowGyro, axis.axis),
-                    });
-                }
+                } => add(
+                    Sensor::LowGyro,
+                    axis.axis,
+                    Ref::rate(axis, tachometer_rpm, stripes),
+                ),
                 RigReference::Drill {
                     axis,
                     radial_axis,
@@ -599,27 +609,26 @@ pub fn fit_rig(
                     radius_m,
                     stripes,
                 } => {
-                    points[sensor_index(Sensor::HighGyro)][axis.axis].push(Point {
-                        reference: Ref::Rate {
-                            tach_per_min: axis.sign() * tachometer_rpm,
-                            stripes,
-                        },
-                        counts: counts(Sensor::HighGyro, axis.axis),
-                    });
+                    add(
+                        Sensor::HighGyro,
+                        axis.axis,
+                        Ref::rate(axis, tachometer_rpm, stripes),
+                    );
                     // an outward axis reads −ω²r: it points away from the centre
                     let toward_centre = if radial_axis.negated {
                         Sign::Positive
                     } else {
                         Sign::Negative
                     };
-                    points[sensor_index(Sensor::HighAcc)][radial_axis.axis].push(Point {
-                        reference: Ref::Spin {
+                    add(
+                        Sensor::HighAcc,
+                        radial_axis.axis,
+                        Ref::Spin {
                             rpm: tachometer_rpm.abs() / f64::from(stripes),
                             radius_m,
                             toward_centre,
                         },
-                        counts: counts(Sensor::HighAcc, radial_axis.axis),
-                    });
+                    );
                 }
             }
         }

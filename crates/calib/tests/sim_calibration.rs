@@ -17,10 +17,12 @@ use inkine_calib::procedure::{
     fit_acc_centripetal, fit_acc_static, fit_gyro_rate,
 };
 use inkine_calib::recording::channel_counts;
-use inkine_calib::{Sensor, Sign};
+use inkine_calib::{ChannelCal, Sensor, Sign};
+use inkine_protocol::TimedRecord;
 use inkine_sim::calibration::{
     CalibrationRecording, StepReference, drill, static_poses, turntable,
 };
+use inkine_sim::sensor::NodeSensor;
 
 const STEP_S: f64 = 3.0;
 
@@ -34,11 +36,55 @@ fn expected_sign(sensor: Sensor, axis: usize) -> Sign {
     }
 }
 
-/// The node-ms window of step `i`, trimmed of the edges where the rig moves
-/// (and the 2 ms of a low record's earlier axes).
-fn window(rec: &CalibrationRecording, i: usize) -> std::ops::Range<u64> {
-    let (a, b) = rec.step_window_ms(&rec.steps[i]);
-    a + 50..b.saturating_sub(5)
+/// One node's recording of a rig procedure, decoded, read step by step.
+struct Steps<'a> {
+    node: &'a NodeSensor,
+    rec: CalibrationRecording,
+    records: Vec<TimedRecord>,
+}
+
+impl<'a> Steps<'a> {
+    fn new(node: &'a NodeSensor, rec: CalibrationRecording) -> Self {
+        let records = records(&rec.log);
+        Self { node, rec, records }
+    }
+
+    /// For each step whose reference `pick` accepts, what `pick` gives and the
+    /// counts of `sensor`'s `axis` over the step's window, trimmed of the edges
+    /// where the rig moves (and the 2 ms of a low record's earlier axes).
+    fn counts<T>(
+        &self,
+        sensor: Sensor,
+        axis: usize,
+        pick: impl Fn(&StepReference) -> Option<T>,
+    ) -> Vec<(T, Vec<u16>)> {
+        let id = self.node.node.id();
+        self.rec
+            .steps
+            .iter()
+            .filter_map(|st| {
+                let (a, b) = self.rec.step_window_ms(st);
+                let window = a + 50..b.saturating_sub(5);
+                pick(&st.reference)
+                    .map(|x| (x, channel_counts(&self.records, id, sensor, axis, window)))
+            })
+            .collect()
+    }
+
+    /// The channel's name in messages ("node 3 low acc axis 1").
+    fn what(&self, sensor: Sensor, axis: usize) -> String {
+        format!("node {} {} axis {axis}", self.node.node.id(), sensor.name())
+    }
+
+    /// A fit of `sensor`'s `axis` against this node's true channel.
+    fn check(&self, what: String, sensor: Sensor, axis: usize, fit: &ChannelCal) -> Check {
+        let truth = true_channel(self.node, sensor, axis);
+        Check {
+            what,
+            slope_rel_err: (fit.slope_counts_per_si / truth.slope_counts_per_si - 1.0).abs(),
+            offset_err_lsb: (fit.offset_counts - truth.offset_counts).abs(),
+        }
+    }
 }
 
 struct Check {
@@ -47,12 +93,15 @@ struct Check {
     offset_err_lsb: f64,
 }
 
-fn check(what: String, fit: &inkine_calib::ChannelCal, truth: &inkine_calib::ChannelCal) -> Check {
-    Check {
-        what,
-        slope_rel_err: (fit.slope_counts_per_si / truth.slope_counts_per_si - 1.0).abs(),
-        offset_err_lsb: (fit.offset_counts - truth.offset_counts).abs(),
-    }
+/// The runs of a turntable or drill from (tachometer reading, stripes) and counts.
+fn rate_runs(data: &[((f64, u32), Vec<u16>)]) -> Vec<RateRun<'_>> {
+    data.iter()
+        .map(|((t, n), c)| RateRun {
+            tach_per_min: *t,
+            stripes: *n,
+            counts: c,
+        })
+        .collect()
 }
 
 fn assert_all(checks: &[Check], max_slope_rel: f64) {
@@ -80,25 +129,16 @@ fn static_poses_give_the_low_range_accelerometer() {
     let s = session(calibration_errors(), 11);
     let mut checks = Vec::new();
     for node in &s.nodes {
-        let rec = static_poses(node, STEP_S, 1);
-        let recs = records(&rec.log);
-        let id = node.node.id();
+        let steps = Steps::new(node, static_poses(node, STEP_S, 1));
+        let sensor = Sensor::LowAcc;
         for axis in 0..3 {
-            let data: Vec<(f64, Vec<u16>)> = rec
-                .steps
-                .iter()
-                .enumerate()
-                .filter_map(|(i, st)| match st.reference {
-                    StepReference::Pose {
-                        axis: a,
-                        g_along_axis,
-                    } if a == axis => Some((
-                        g_along_axis,
-                        channel_counts(&recs, id, Sensor::LowAcc, axis, window(&rec, i)),
-                    )),
-                    _ => None,
-                })
-                .collect();
+            let data = steps.counts(sensor, axis, |r| match *r {
+                StepReference::Pose {
+                    axis: a,
+                    g_along_axis,
+                } if a == axis => Some(g_along_axis),
+                _ => None,
+            });
             let poses: Vec<StaticPose> = data
                 .iter()
                 .map(|(g, c)| StaticPose {
@@ -106,15 +146,10 @@ fn static_poses_give_the_low_range_accelerometer() {
                     counts: c,
                 })
                 .collect();
-            let what = format!("node {id} low acc axis {axis}");
-            let settings =
-                StaticFitSettings::default().expecting(expected_sign(Sensor::LowAcc, axis));
+            let what = steps.what(sensor, axis);
+            let settings = StaticFitSettings::default().expecting(expected_sign(sensor, axis));
             let fit = fit_acc_static(&what, &poses, &settings).unwrap_or_else(|e| panic!("{e}"));
-            checks.push(check(
-                what,
-                &fit.channel,
-                &true_channel(node, Sensor::LowAcc, axis),
-            ));
+            checks.push(steps.check(what, sensor, axis, &fit.channel));
         }
     }
     assert_all(&checks, 0.002);
@@ -125,45 +160,23 @@ fn turntable_gives_the_low_range_gyroscope() {
     let s = session(calibration_errors(), 12);
     let mut checks = Vec::new();
     for node in &s.nodes {
-        let rec = turntable(node, STEP_S, 4);
-        let recs = records(&rec.log);
-        let id = node.node.id();
+        let steps = Steps::new(node, turntable(node, STEP_S, 4));
+        let sensor = Sensor::LowGyro;
         for axis in 0..3 {
-            let data: Vec<(f64, u32, Vec<u16>)> = rec
-                .steps
-                .iter()
-                .enumerate()
-                .filter_map(|(i, st)| match st.reference {
-                    StepReference::Turntable {
-                        axis: a,
-                        tachometer_rpm,
-                        stripes,
-                    } if a == axis => Some((
-                        tachometer_rpm,
-                        stripes,
-                        channel_counts(&recs, id, Sensor::LowGyro, axis, window(&rec, i)),
-                    )),
-                    _ => None,
-                })
-                .collect();
-            let runs: Vec<RateRun> = data
-                .iter()
-                .map(|(t, n, c)| RateRun {
-                    tach_per_min: *t,
-                    stripes: *n,
-                    counts: c,
-                })
-                .collect();
-            let what = format!("node {id} low gyro axis {axis}");
-            let settings =
-                RateFitSettings::turntable().expecting(expected_sign(Sensor::LowGyro, axis));
-            let fit = fit_gyro_rate(&what, &runs, &settings).unwrap_or_else(|e| panic!("{e}"));
+            let data = steps.counts(sensor, axis, |r| match *r {
+                StepReference::Turntable {
+                    axis: a,
+                    tachometer_rpm,
+                    stripes,
+                } if a == axis => Some((tachometer_rpm, stripes)),
+                _ => None,
+            });
+            let what = steps.what(sensor, axis);
+            let settings = RateFitSettings::turntable().expecting(expected_sign(sensor, axis));
+            let fit = fit_gyro_rate(&what, &rate_runs(&data), &settings)
+                .unwrap_or_else(|e| panic!("{e}"));
             assert!(fit.quality.precision_pct < 0.2, "{what}: {:?}", fit.quality);
-            checks.push(check(
-                what,
-                &fit.channel,
-                &true_channel(node, Sensor::LowGyro, axis),
-            ));
+            checks.push(steps.check(what, sensor, axis, &fit.channel));
         }
     }
     assert_all(&checks, 0.002);
@@ -175,67 +188,38 @@ fn drill_gives_the_high_range_gyroscope_and_accelerometer() {
     let mut gyro = Vec::new();
     let mut acc = Vec::new();
     for node in &s.nodes {
-        let rec = drill(node, STEP_S, 0.032);
-        let recs = records(&rec.log);
-        let id = node.node.id();
+        let steps = Steps::new(node, drill(node, STEP_S, 0.032));
         for axis in 0..3 {
             // The gyro axis on the spin axis, with the tachometer over one stripe.
-            let data: Vec<(f64, Vec<u16>)> = rec
-                .steps
-                .iter()
-                .enumerate()
-                .filter_map(|(i, st)| match st.reference {
-                    StepReference::Drill {
-                        axis: a,
-                        tachometer_rpm,
-                        ..
-                    } if a == axis => Some((
-                        tachometer_rpm,
-                        channel_counts(&recs, id, Sensor::HighGyro, axis, window(&rec, i)),
-                    )),
-                    _ => None,
-                })
-                .collect();
-            let runs: Vec<RateRun> = data
-                .iter()
-                .map(|(t, c)| RateRun {
-                    tach_per_min: *t,
-                    stripes: 1,
-                    counts: c,
-                })
-                .collect();
-            let what = format!("node {id} high gyro axis {axis}");
-            let settings =
-                RateFitSettings::drill().expecting(expected_sign(Sensor::HighGyro, axis));
-            let fit = fit_gyro_rate(&what, &runs, &settings).unwrap_or_else(|e| panic!("{e}"));
-            gyro.push(check(
-                what,
-                &fit.channel,
-                &true_channel(node, Sensor::HighGyro, axis),
-            ));
+            let sensor = Sensor::HighGyro;
+            let data = steps.counts(sensor, axis, |r| match *r {
+                StepReference::Drill {
+                    axis: a,
+                    tachometer_rpm,
+                    ..
+                } if a == axis => Some((tachometer_rpm, 1)),
+                _ => None,
+            });
+            let what = steps.what(sensor, axis);
+            let settings = RateFitSettings::drill().expecting(expected_sign(sensor, axis));
+            let fit = fit_gyro_rate(&what, &rate_runs(&data), &settings)
+                .unwrap_or_else(|e| panic!("{e}"));
+            gyro.push(steps.check(what, sensor, axis, &fit.channel));
 
             // The accelerometer axis pointing radially outward.
-            let data: Vec<(f64, f64, Vec<u16>)> = rec
-                .steps
-                .iter()
-                .enumerate()
-                .filter_map(|(i, st)| match st.reference {
-                    StepReference::Drill {
-                        radial_axis,
-                        tachometer_rpm,
-                        radius_m,
-                        ..
-                    } if radial_axis == axis => Some((
-                        tachometer_rpm.abs(),
-                        radius_m,
-                        channel_counts(&recs, id, Sensor::HighAcc, axis, window(&rec, i)),
-                    )),
-                    _ => None,
-                })
-                .collect();
+            let sensor = Sensor::HighAcc;
+            let data = steps.counts(sensor, axis, |r| match *r {
+                StepReference::Drill {
+                    radial_axis,
+                    tachometer_rpm,
+                    radius_m,
+                    ..
+                } if radial_axis == axis => Some((tachometer_rpm.abs(), radius_m)),
+                _ => None,
+            });
             let runs: Vec<SpinRun> = data
                 .iter()
-                .map(|(rpm, r, c)| SpinRun {
+                .map(|((rpm, r), c)| SpinRun {
                     rpm: *rpm,
                     radius_m: *r,
                     axis_toward_centre: Sign::Negative,
@@ -243,16 +227,11 @@ fn drill_gives_the_high_range_gyroscope_and_accelerometer() {
                     counts: c,
                 })
                 .collect();
-            let what = format!("node {id} high acc axis {axis}");
-            let settings =
-                SpinFitSettings::default().expecting(expected_sign(Sensor::HighAcc, axis));
+            let what = steps.what(sensor, axis);
+            let settings = SpinFitSettings::default().expecting(expected_sign(sensor, axis));
             let fit =
                 fit_acc_centripetal(&what, &runs, &settings).unwrap_or_else(|e| panic!("{e}"));
-            acc.push(check(
-                what,
-                &fit.channel,
-                &true_channel(node, Sensor::HighAcc, axis),
-            ));
+            acc.push(steps.check(what, sensor, axis, &fit.channel));
         }
     }
     assert_all(&gyro, 0.01);

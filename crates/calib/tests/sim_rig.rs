@@ -9,69 +9,19 @@
 mod common;
 
 use common::{calibration_errors, records, session, true_channel};
-use inkine_calib::rig::{RigAxis, RigReference, RigSheetStep};
 use inkine_calib::{RigError, RigRecording, RigSettings, RigSheet, Sensor, fit_rig};
 use inkine_protocol::TimedRecord;
-use inkine_sim::calibration::{
-    CalibrationRecording, StepReference, drill, static_poses, turntable,
-};
+use inkine_sim::calibration::{CalibrationRecording, drill, static_poses, turntable};
+use inkine_simlink::rig_sheet;
+use std::path::Path;
 
 const STEP_S: f64 = 3.0;
 
-/// The sheet an operator would write for a sim recording: each step's
-/// node-time window less the 50 ms the rig settles and the last 5 ms.
+/// The sheet an operator would write for a sim recording: simlink's (each
+/// step's node-time window less the 50 ms the rig settles and the last 5 ms),
+/// naming the image after the procedure.
 fn sheet(rec: &CalibrationRecording) -> RigSheet {
-    let axis = |i: usize| RigAxis {
-        axis: i,
-        negated: false,
-    };
-    let steps = rec
-        .steps
-        .iter()
-        .map(|st| {
-            let (a, b) = rec.step_window_ms(st);
-            let reference = match st.reference {
-                StepReference::Pose {
-                    axis: i,
-                    g_along_axis,
-                } => RigReference::Static {
-                    axis: axis(i),
-                    g: g_along_axis,
-                },
-                StepReference::Turntable {
-                    axis: i,
-                    tachometer_rpm,
-                    stripes,
-                } => RigReference::Turntable {
-                    axis: axis(i),
-                    tachometer_rpm,
-                    stripes,
-                },
-                StepReference::Drill {
-                    axis: i,
-                    radial_axis,
-                    tachometer_rpm,
-                    radius_m,
-                } => RigReference::Drill {
-                    axis: axis(i),
-                    radial_axis: axis(radial_axis),
-                    tachometer_rpm,
-                    radius_m,
-                    stripes: 1,
-                },
-            };
-            RigSheetStep {
-                window_ms: [a + 50, b - 5],
-                reference,
-            }
-        })
-        .collect();
-    RigSheet {
-        node: rec.node.node.id(),
-        hardware_revision: None,
-        image: format!("{}.img", rec.procedure).into(),
-        steps,
-    }
+    rig_sheet(rec, Path::new(&format!("{}.img", rec.procedure)))
 }
 
 #[test]

@@ -8,8 +8,8 @@
 //! the centre, so an axis pointing at the centre reads +ω²r and one
 //! pointing away reads −ω²r.
 
-use super::line_fit::{LineCriteria, LineFit, RunCollector, fit_line};
-use super::samples::{RunAverage, SteadyLimits, check_finite};
+use super::line_fit::{LineCriteria, LineFit, fit_runs};
+use super::samples::{RunAverage, SteadyLimits};
 use crate::error::{FitError, Sign};
 use crate::model::STANDARD_GRAVITY_M_S2;
 use std::f64::consts::PI;
@@ -92,8 +92,7 @@ pub fn fit_acc_centripetal(
     runs: &[SpinRun<'_>],
     settings: &SpinFitSettings,
 ) -> Result<LineFit, FitError> {
-    let mut runs_in = RunCollector::default();
-    for (i, r) in runs.iter().enumerate() {
+    let runs_in = runs.iter().enumerate().map(|(i, r)| {
         let label = format!("{what}, run {i} ({:.0} RPM at {:.3} m)", r.rpm, r.radius_m);
         if r.rpm < 0.0 || r.radius_m < 0.0 {
             return Err(FitError::Degenerate {
@@ -101,27 +100,20 @@ pub fn fit_acc_centripetal(
                 why: "speed and radius are magnitudes",
             });
         }
-        let reference_si = check_finite(&label, r.reference_m_s2())?;
-        runs_in.push(
-            &label,
-            reference_si,
-            r.counts,
-            &settings.run,
-            settings.skip_saturated_runs,
-        )?;
-    }
-    let mut fit = fit_line(
+        Ok((label, r.reference_m_s2(), r.counts))
+    });
+    fit_runs(
         what,
-        &runs_in.averaged,
+        runs_in,
+        &settings.run,
+        settings.skip_saturated_runs,
         &LineCriteria {
             min_points: settings.min_runs,
             expected_sign: settings.expected_sign,
             max_residual_si: settings.max_residual_m_s2,
             unit: "m/s²",
         },
-    )?;
-    fit.excluded = runs_in.excluded;
-    Ok(fit)
+    )
 }
 
 #[cfg(test)]

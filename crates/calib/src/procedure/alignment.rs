@@ -11,6 +11,7 @@
 //! keeps the accelerometer's up direction exactly and takes the azimuth of
 //! the node axis most nearly horizontal from the compass orientation.
 
+use super::samples::check_spread;
 use crate::error::FitError;
 use crate::merge::RangeSource;
 use crate::stream::StreamSample;
@@ -125,36 +126,33 @@ pub fn align_node(
         .sum::<Vector3<f64>>()
         .map(|v| (v / n).sqrt())
         .max();
-    if sigma_f > settings.max_force_sigma_m_s2 {
-        return Err(FitError::NotStatic {
-            what: format!("{what} (specific force)"),
-            spread: sigma_f,
-            limit: settings.max_force_sigma_m_s2,
-            unit: "m/s²",
-        });
-    }
+    check_spread(
+        what,
+        "specific force",
+        sigma_f,
+        settings.max_force_sigma_m_s2,
+        "m/s²",
+    )?;
     let mean_w: Vector3<f64> = samples
         .iter()
         .map(|s| s.angular_rate_rad_s)
         .sum::<Vector3<f64>>()
         / n;
-    if mean_w.norm() > settings.max_rate_rad_s {
-        return Err(FitError::NotStatic {
-            what: format!("{what} (angular rate)"),
-            spread: mean_w.norm(),
-            limit: settings.max_rate_rad_s,
-            unit: "rad/s",
-        });
-    }
+    check_spread(
+        what,
+        "angular rate",
+        mean_w.norm(),
+        settings.max_rate_rad_s,
+        "rad/s",
+    )?;
     let g_err = (mean_f.norm() / settings.gravity_m_s2 - 1.0).abs();
-    if g_err > settings.max_gravity_error {
-        return Err(FitError::NotStatic {
-            what: format!("{what} (|specific force| is not g)"),
-            spread: g_err,
-            limit: settings.max_gravity_error,
-            unit: "relative",
-        });
-    }
+    check_spread(
+        what,
+        "|specific force| is not g",
+        g_err,
+        settings.max_gravity_error,
+        "relative",
+    )?;
 
     let compass: Vec<Orientation> = samples
         .iter()

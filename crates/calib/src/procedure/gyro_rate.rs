@@ -7,8 +7,8 @@
 //! (thesis); the drill reaches ±10000 °/s for the high range but wobbles, so
 //! its preset allows more spread and larger residuals.
 
-use super::line_fit::{LineCriteria, LineFit, RunCollector, fit_line};
-use super::samples::{RunAverage, SteadyLimits, check_finite};
+use super::line_fit::{LineCriteria, LineFit, fit_runs};
+use super::samples::{RunAverage, SteadyLimits};
 use crate::error::{FitError, Sign};
 use std::f64::consts::PI;
 
@@ -101,8 +101,7 @@ pub fn fit_gyro_rate(
     runs: &[RateRun<'_>],
     settings: &RateFitSettings,
 ) -> Result<LineFit, FitError> {
-    let mut runs_in = RunCollector::default();
-    for (i, r) in runs.iter().enumerate() {
+    let runs_in = runs.iter().enumerate().map(|(i, r)| {
         let label = format!(
             "{what}, run {i} ({:+.1} °/s)",
             r.true_rate_rad_s().to_degrees()
@@ -113,27 +112,20 @@ pub fn fit_gyro_rate(
                 why: "a tachometer over zero stripes",
             });
         }
-        let reference_si = check_finite(&label, r.true_rate_rad_s())?;
-        runs_in.push(
-            &label,
-            reference_si,
-            r.counts,
-            &settings.run,
-            settings.skip_saturated_runs,
-        )?;
-    }
-    let mut fit = fit_line(
+        Ok((label, r.true_rate_rad_s(), r.counts))
+    });
+    fit_runs(
         what,
-        &runs_in.averaged,
+        runs_in,
+        &settings.run,
+        settings.skip_saturated_runs,
         &LineCriteria {
             min_points: settings.min_runs,
             expected_sign: settings.expected_sign,
             max_residual_si: settings.max_residual_rad_s,
             unit: "rad/s",
         },
-    )?;
-    fit.excluded = runs_in.excluded;
-    Ok(fit)
+    )
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 //! per-run averages, its residuals, and the quality verdict every
 //! one-axis procedure reports.
 
-use super::samples::{SteadyLimits, check_steady};
+use super::samples::{SteadyLimits, check_finite, check_steady};
 use crate::error::{FitError, Sign};
 use crate::model::ChannelCal;
 
@@ -128,6 +128,28 @@ impl RunCollector {
             }
         }
     }
+}
+
+/// Fits a rate or drill calibration: each run (its label, true value in SI and
+/// counts, or the error that refuses it) checked finite and averaged under `limits`
+/// in order, saturated ones listed instead when `skip_saturated` is set, then the
+/// line against `criteria` with the runs left out in [`LineFit::excluded`].
+pub fn fit_runs<'a>(
+    what: &str,
+    runs: impl IntoIterator<Item = Result<(String, f64, &'a [u16]), FitError>>,
+    limits: &SteadyLimits,
+    skip_saturated: bool,
+    criteria: &LineCriteria,
+) -> Result<LineFit, FitError> {
+    let mut runs_in = RunCollector::default();
+    for run in runs {
+        let (label, reference, counts) = run?;
+        let reference_si = check_finite(&label, reference)?;
+        runs_in.push(&label, reference_si, counts, limits, skip_saturated)?;
+    }
+    let mut fit = fit_line(what, &runs_in.averaged, criteria)?;
+    fit.excluded = runs_in.excluded;
+    Ok(fit)
 }
 
 /// Fits the line, checks it against the criteria.

@@ -4,7 +4,7 @@
 //! channel's offset moved to it. Its sigma is the NODE_OFFSET_DATA entry.
 
 use super::flat_line::{FlatLine, FlatLineSettings, find_flat_line};
-use super::samples::to_f64;
+use super::samples::{check_spread, to_f64};
 use crate::error::FitError;
 use crate::model::{ChannelCal, at_adc_limit};
 
@@ -67,14 +67,13 @@ pub fn recalibrate_offset(
             total: counts.len(),
         });
     }
-    if flat_line.sigma > settings.max_sigma_counts {
-        return Err(FitError::NotStatic {
-            what: format!("{what} (at-rest samples)"),
-            spread: flat_line.sigma,
-            limit: settings.max_sigma_counts,
-            unit: "counts",
-        });
-    }
+    check_spread(
+        what,
+        "at-rest samples",
+        flat_line.sigma,
+        settings.max_sigma_counts,
+        "counts",
+    )?;
     let offset = flat_line.at_rest - channel.slope_counts_per_si * at_rest_si;
     Ok(OffsetRecalibration {
         channel: ChannelCal {

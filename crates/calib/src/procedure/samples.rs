@@ -120,26 +120,24 @@ pub fn check_steady(
     }
     let v = to_f64(counts);
     let (mean, sigma) = mean_sigma(&v);
-    if sigma > limits.max_sigma_counts {
-        return Err(FitError::NotStatic {
-            what: format!("{what} (sample spread)"),
-            spread: sigma,
-            limit: limits.max_sigma_counts,
-            unit: "counts",
-        });
-    }
+    check_spread(
+        what,
+        "sample spread",
+        sigma,
+        limits.max_sigma_counts,
+        "counts",
+    )?;
     let half = v.len() / 2;
     let (m1, _) = mean_sigma(&v[..half]);
     let (m2, _) = mean_sigma(&v[half..]);
     let drift = m2 - m1;
-    if drift.abs() > limits.max_drift_counts {
-        return Err(FitError::NotStatic {
-            what: format!("{what} (drift between halves)"),
-            spread: drift.abs(),
-            limit: limits.max_drift_counts,
-            unit: "counts",
-        });
-    }
+    check_spread(
+        what,
+        "drift between halves",
+        drift.abs(),
+        limits.max_drift_counts,
+        "counts",
+    )?;
     let (value, spread, used) = match &limits.average {
         RunAverage::Mean => (mean, sigma, v.len()),
         RunAverage::BandMean { halfwidth_counts } => band_mean(&v, *halfwidth_counts),
@@ -155,6 +153,26 @@ pub fn check_steady(
         drift_counts: drift,
         samples: counts.len(),
     })
+}
+
+/// Refuses a recording whose `spread` exceeds `limit`: the
+/// [`FitError::NotStatic`] names it "`what` (`why`)".
+pub fn check_spread(
+    what: &str,
+    why: &str,
+    spread: f64,
+    limit: f64,
+    unit: &'static str,
+) -> Result<(), FitError> {
+    if spread > limit {
+        return Err(FitError::NotStatic {
+            what: format!("{what} ({why})"),
+            spread,
+            limit,
+            unit,
+        });
+    }
+    Ok(())
 }
 
 /// Refuses a non-finite reference value.
