@@ -13,7 +13,10 @@
 //! `INKINE_DAY_PITCHES` and `INKINE_DAY_HOURS` scale the day down for a
 //! quick look (defaults 100 and 2); `INKINE_DAY_MODES=1` adds the ragdoll
 //! fusion modes (pose-reset, free) on the first `INKINE_DAY_MODE_PITCHES`
-//! (default 10) pitches.
+//! (default 10) pitches. `INKINE_DAY_DIR=DIR` keeps the simulated day (cards
+//! and template) in `DIR/<pitches>p-<hours>h` and reuses it on the next run,
+//! and leaves the per-stage snapshots there (`imported.db`, `calibrated.db`,
+//! `fused.db`) for profiling one command on its own.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use inkine_cli::args::{FusionModeArg, SimArgs};
@@ -36,8 +39,8 @@ fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
 
 /// The simulated day on disk.
 struct Day {
-    /// Keeps the folder alive.
-    _dir: tempfile::TempDir,
+    /// Keeps a temporary folder alive (none when the day is kept).
+    _dir: Option<tempfile::TempDir>,
     /// Where the databases go.
     root: PathBuf,
     /// The five cards.
@@ -52,9 +55,37 @@ struct Day {
 
 /// Simulates the day and writes its cards and the template database.
 fn simulate_day(pitches: usize, hours: f64) -> Day {
+    let (dir, root) = match std::env::var_os("INKINE_DAY_DIR") {
+        Some(keep) => (
+            None,
+            PathBuf::from(keep).join(format!("{pitches}p-{hours}h")),
+        ),
+        None => {
+            let dir = tempfile::tempdir().expect("tempdir");
+            let root = dir.path().to_path_buf();
+            (Some(dir), root)
+        }
+    };
+    let template = root.join("template.db");
+    let cards: Vec<PathBuf> = (1..=5).map(|n| root.join(format!("node{n}.img"))).collect();
+    if dir.is_none() && template.exists() && cards.iter().all(|c| c.exists()) {
+        let session = Store::open(&template)
+            .expect("template")
+            .sessions(None)
+            .expect("sessions")[0]
+            .id;
+        eprintln!("day: reusing {}", root.display());
+        return Day {
+            _dir: None,
+            root,
+            cards,
+            template,
+            session,
+            pitches,
+        };
+    }
+    std::fs::create_dir_all(&root).expect("day folder");
     let t = Instant::now();
-    let dir = tempfile::tempdir().expect("tempdir");
-    let root = dir.path().to_path_buf();
     let args = SimArgs {
         out: root.clone(),
         gestures: pitches,
@@ -86,14 +117,15 @@ fn simulate_day(pitches: usize, hours: f64) -> Day {
         .par_iter()
         .map(|n| session.log(n, 0.0, session.duration_s))
         .collect();
-    let mut cards = Vec::new();
     for log in &logs {
         let file = root.join(format!("node{}.img", log.node_id));
+        assert!(cards.contains(&file), "node ids 1 to 5");
         std::fs::write(&file, &log.image).expect("card");
-        cards.push(file);
     }
-    let template = root.join("template.db");
-    let mut store = Store::open(&template).expect("db");
+    // built under another name, so that a run cut short leaves no template to reuse
+    let building = root.join("template.building.db");
+    let _ = std::fs::remove_file(&building);
+    let mut store = Store::open(&building).expect("db");
     for n in &session.nodes {
         calibrate::store_model(&mut store, &simulate::true_calibration(n)).expect("model");
     }
@@ -132,6 +164,7 @@ fn simulate_day(pitches: usize, hours: f64) -> Day {
         })
         .expect("session");
     drop(store);
+    std::fs::rename(&building, &template).expect("template");
     let bytes: u64 = logs.iter().map(|l| l.image.len() as u64).sum();
     eprintln!(
         "day: {pitches} pitches over {:.0} s, 5 cards of {:.0} MB in all, simulated in {:.1} s",

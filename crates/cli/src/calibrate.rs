@@ -306,6 +306,17 @@ pub fn calibrate_session(
             models.insert(n, model);
         }
     }
+    // the calibrated-sample writer checks its parents: no per-row checks in between
+    store.bulk(|store| calibrate_all(store, &gestures, &models, progress))
+}
+
+/// [`calibrate_session`]'s rounds, every node's model at hand.
+fn calibrate_all(
+    store: &mut Store,
+    gestures: &[inkine_store::Gesture],
+    models: &BTreeMap<u8, NodeCalibration>,
+    progress: &mut dyn FnMut(u64, u64),
+) -> anyhow::Result<Vec<NodeResult>> {
     let work: Vec<(GestureId, u8)> = gestures
         .iter()
         .flat_map(|g| g.nodes.iter().map(move |&n| (g.id, n)))

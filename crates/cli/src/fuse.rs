@@ -542,40 +542,43 @@ pub fn fuse_gestures(
         }
         loaded
     };
-    let mut rounds = work.chunks(ROUND);
-    let mut loaded = load_round(store, rounds.next(), &mut models, &mut skipped);
-    let mut results: Vec<(Gesture, anyhow::Result<Fused>)> = Vec::new();
-    let mut round_len = ROUND.min(work.len());
-    while round_len > 0 {
-        let next = rounds.next();
-        let (fused_now, io) = rayon::join(
-            || {
-                std::mem::take(&mut loaded)
-                    .into_par_iter()
-                    .map(|l| {
-                        let gesture = l.gesture.clone();
-                        let r = prepare(l).and_then(|p| fuse_one(&p, mode));
-                        (gesture, r)
-                    })
-                    .collect::<Vec<_>>()
-            },
-            || -> anyhow::Result<_> {
-                write_results(
-                    store,
-                    std::mem::take(&mut results),
-                    &mut fused,
-                    &mut skipped,
-                )?;
-                Ok(load_round(store, next, &mut models, &mut skipped))
-            },
-        );
-        loaded = io?;
-        results = fused_now;
-        done += round_len as u64;
-        round_len = next.map_or(0, <[_]>::len);
-        progress(done, total);
-    }
-    write_results(store, results, &mut fused, &mut skipped)?;
+    // the physics writers check their parents: no per-row checks in between
+    store.bulk(|store| -> anyhow::Result<()> {
+        let mut rounds = work.chunks(ROUND);
+        let mut loaded = load_round(store, rounds.next(), &mut models, &mut skipped);
+        let mut results: Vec<(Gesture, anyhow::Result<Fused>)> = Vec::new();
+        let mut round_len = ROUND.min(work.len());
+        while round_len > 0 {
+            let next = rounds.next();
+            let (fused_now, io) = rayon::join(
+                || {
+                    std::mem::take(&mut loaded)
+                        .into_par_iter()
+                        .map(|l| {
+                            let gesture = l.gesture.clone();
+                            let r = prepare(l).and_then(|p| fuse_one(&p, mode));
+                            (gesture, r)
+                        })
+                        .collect::<Vec<_>>()
+                },
+                || -> anyhow::Result<_> {
+                    write_results(
+                        store,
+                        std::mem::take(&mut results),
+                        &mut fused,
+                        &mut skipped,
+                    )?;
+                    Ok(load_round(store, next, &mut models, &mut skipped))
+                },
+            );
+            loaded = io?;
+            results = fused_now;
+            done += round_len as u64;
+            round_len = next.map_or(0, <[_]>::len);
+            progress(done, total);
+        }
+        write_results(store, results, &mut fused, &mut skipped)
+    })?;
     for s in &sessions {
         let stats = store.pitch_stats(s.id)?;
         if !stats.is_empty() {

@@ -95,42 +95,45 @@ pub fn import_files(
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let total: u64 = prepared.iter().map(|p| p.rows()).sum();
-    let mut results = Vec::new();
-    let mut done_before = 0;
-    for log in &prepared {
-        let outcome = store
-            .commit_log(session, log, gesture_type, &mut |n| {
-                progress(done_before + n, total)
-            })
-            .with_context(|| log.file_name.clone())?;
-        done_before += log.rows();
-        progress(done_before, total);
-        results.push(match outcome {
-            ImportOutcome::Imported(s) => FileResult {
-                file: log.file_name.clone(),
-                already_imported: false,
-                import_id: s.import.0,
-                gestures_framed: s.gestures_framed,
-                gestures_new: s.gestures_new,
-                samples_stored: s.samples_stored,
-                samples_outside_gestures: log.samples_outside_gestures,
-                blocks_lost: log.account.blocks_lost(),
-                damage: damage(log),
-            },
-            ImportOutcome::AlreadyImported(r) => FileResult {
-                file: log.file_name.clone(),
-                already_imported: true,
-                import_id: r.id.0,
-                gestures_framed: 0,
-                gestures_new: 0,
-                samples_stored: 0,
-                samples_outside_gestures: 0,
-                blocks_lost: 0,
-                damage: Vec::new(),
-            },
-        });
-    }
-    Ok(results)
+    // the import writer checks its parents: no per-row checks in between
+    store.bulk(|store| {
+        let mut results = Vec::new();
+        let mut done_before = 0;
+        for log in &prepared {
+            let outcome = store
+                .commit_log(session, log, gesture_type, &mut |n| {
+                    progress(done_before + n, total)
+                })
+                .with_context(|| log.file_name.clone())?;
+            done_before += log.rows();
+            progress(done_before, total);
+            results.push(match outcome {
+                ImportOutcome::Imported(s) => FileResult {
+                    file: log.file_name.clone(),
+                    already_imported: false,
+                    import_id: s.import.0,
+                    gestures_framed: s.gestures_framed,
+                    gestures_new: s.gestures_new,
+                    samples_stored: s.samples_stored,
+                    samples_outside_gestures: log.samples_outside_gestures,
+                    blocks_lost: log.account.blocks_lost(),
+                    damage: damage(log),
+                },
+                ImportOutcome::AlreadyImported(r) => FileResult {
+                    file: log.file_name.clone(),
+                    already_imported: true,
+                    import_id: r.id.0,
+                    gestures_framed: 0,
+                    gestures_new: 0,
+                    samples_stored: 0,
+                    samples_outside_gestures: 0,
+                    blocks_lost: 0,
+                    damage: Vec::new(),
+                },
+            });
+        }
+        Ok(results)
+    })
 }
 
 /// Damaged regions listed per file before the rest are only counted.

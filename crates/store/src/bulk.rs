@@ -81,14 +81,30 @@ pub(crate) fn insert_rows<'a, const C: usize>(
 /// writing them, so the per-row lookups SQLite would add to each of
 /// millions of sample rows repeat what is already known. The switch has no
 /// effect inside a transaction, so `write` opens its own.
-pub(crate) fn with_parents_checked<T>(
+///
+/// Nested calls (a command's [`crate::Store::bulk`] scope around many bulk
+/// writes) switch only once: every switch expires the connection's prepared
+/// statements, and re-preparing the multi-row inserts per write cost a
+/// tenth of `calibrate`.
+pub(crate) fn with_parents_checked<T, E: From<crate::StoreError>>(
     store: &mut crate::Store,
-    write: impl FnOnce(&mut crate::Store) -> crate::Result<T>,
-) -> crate::Result<T> {
-    store.conn.pragma_update(None, "foreign_keys", "OFF")?;
+    write: impl FnOnce(&mut crate::Store) -> Result<T, E>,
+) -> Result<T, E> {
+    let outermost = store.bulk_depth == 0;
+    if outermost {
+        store
+            .conn
+            .pragma_update(None, "foreign_keys", "OFF")
+            .map_err(|e| E::from(e.into()))?;
+    }
+    store.bulk_depth += 1;
     let result = write(store);
-    let restored = store.conn.pragma_update(None, "foreign_keys", "ON");
-    let value = result?;
-    restored?;
-    Ok(value)
+    store.bulk_depth -= 1;
+    if outermost {
+        let restored = store.conn.pragma_update(None, "foreign_keys", "ON");
+        let value = result?;
+        restored.map_err(|e| E::from(e.into()))?;
+        return Ok(value);
+    }
+    result
 }

@@ -14,6 +14,7 @@
 
 mod bulk;
 pub mod calibrated;
+mod checkpoint;
 pub mod error;
 pub mod framing;
 pub mod import;
@@ -45,7 +46,12 @@ use std::path::Path;
 
 /// An open inkine database.
 pub struct Store {
+    /// Dropped first: its thread stops before the writer's connection
+    /// closes (and checkpoints the rest).
+    checkpointer: Option<checkpoint::Checkpointer>,
     conn: Connection,
+    /// Nesting depth of bulk-write scopes (foreign-key checks off).
+    bulk_depth: u32,
 }
 
 impl Store {
@@ -53,6 +59,10 @@ impl Store {
     /// [`schema::SCHEMA_VERSION`].
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
         let conn = Connection::open(path.as_ref())?;
+        // 16 KiB pages (a new database only; an existing one keeps its own):
+        // measured on a day's import, fewer B-tree splits per sample row than
+        // 4 KiB, and less waste than 32 or 64 KiB
+        conn.pragma_update(None, "page_size", 16384)?;
         // WAL: readers do not block the writer and a crash mid-transaction
         // leaves the main file untouched.
         conn.pragma_update(None, "journal_mode", "WAL")?;
@@ -64,7 +74,12 @@ impl Store {
         // reading a day's samples back maps the file instead of copying it
         conn.pragma_update(None, "temp_store", "MEMORY")?;
         conn.pragma_update(None, "mmap_size", 1_i64 << 30)?;
-        Self::setup(conn, schema::SCHEMA_VERSION)
+        let mut store = Self::setup(conn, schema::SCHEMA_VERSION)?;
+        store.checkpointer = checkpoint::Checkpointer::start(path.as_ref());
+        if store.checkpointer.is_some() {
+            store.conn.pragma_update(None, "wal_autocheckpoint", 0)?;
+        }
+        Ok(store)
     }
 
     /// A private database in memory (tests, benches, one-shot tools).
@@ -75,9 +90,28 @@ impl Store {
     fn setup(conn: Connection, target: u32) -> Result<Self> {
         conn.pragma_update(None, "foreign_keys", "ON")?;
         conn.busy_timeout(std::time::Duration::from_secs(10))?;
-        let mut store = Self { conn };
+        let mut store = Self {
+            checkpointer: None,
+            conn,
+            bulk_depth: 0,
+        };
         store.migrate(target)?;
         Ok(store)
+    }
+
+    /// Runs `work` as one bulk job: the sample writers inside it check
+    /// their rows' parents themselves, so SQLite's per-row foreign-key
+    /// lookups stay off for the whole scope instead of being switched off
+    /// and on around each write (every switch re-prepares the connection's
+    /// statements). Inside it, write only through the sample and results
+    /// writers (`commit_log`, `replace_calibrated`, `replace_physics`,
+    /// `replace_poses`, the session summaries), which check their parents;
+    /// the store's other writers rely on SQLite's checks.
+    pub fn bulk<T, E: From<StoreError>>(
+        &mut self,
+        work: impl FnOnce(&mut Store) -> std::result::Result<T, E>,
+    ) -> std::result::Result<T, E> {
+        bulk::with_parents_checked(self, work)
     }
 
     /// The schema version of the open database.
@@ -206,6 +240,53 @@ mod tests {
         let counts = store.table_counts().unwrap();
         assert!(counts.contains(&("NODE_DATA".to_string(), 1)));
         assert!(counts.iter().any(|(n, _)| n == "RAW_MAG_GESTURE_DATA"));
+    }
+
+    #[test]
+    fn gesture_physics_migrates_to_its_keyed_layout_in_written_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v5.db");
+        {
+            let store = Store::setup(Connection::open(&path).unwrap(), 5).unwrap();
+            store
+                .conn
+                .execute_batch(
+                    "INSERT INTO PLAYER_INFO (PLAYER_SEQ_ID, FIRST_NAME, LAST_NAME, PLAYER_TYPE,
+                        HEIGHT_M, MASS_KG, BATTING_HAND, PITCHING_HAND)
+                     VALUES (1, 'A', 'B', 'pitcher', 1.8, 80, 'right', 'right');
+                     INSERT INTO PLAYER_SESSIONS VALUES (1, 1, '2026-12-15', 's');
+                     INSERT INTO PLAYER_GESTURES (PLAYER_GESTURES_SEQ_ID, PLAYER_SESSIONS_SEQ_ID,
+                        GESTURE_NUMBER, GESTURE_TYPE, SOURCE_FILE_NAME, FRAMING, START_BASE_S,
+                        END_BASE_S) VALUES (9, 1, 1, 'pitch', 'card', 'marker', 0, 1);",
+                )
+                .unwrap();
+            // written elbow first: the joint order is the writer's, not the names'
+            for (seq, joint, k) in [
+                (1, "elbow", 0),
+                (2, "elbow", 1),
+                (3, "shoulder", 0),
+                (4, "shoulder", 1),
+            ] {
+                store
+                    .conn
+                    .execute(
+                        "INSERT INTO GESTURE_PHYSICS VALUES (?1, 9, ?2, ?3, ?4,
+                            ?1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)",
+                        rusqlite::params![seq, joint, k, f64::from(k) * 1e-3],
+                    )
+                    .unwrap();
+            }
+        }
+        let store = Store::open(&path).unwrap();
+        let series = store.physics(model::GestureId(9)).unwrap();
+        let names: Vec<&str> = series.iter().map(|s| s.joint.as_str()).collect();
+        assert_eq!(names, ["elbow", "shoulder"]);
+        let forces: Vec<f64> = series
+            .iter()
+            .flat_map(|s| s.samples.iter().map(|x| x.force_n[0]))
+            .collect();
+        assert_eq!(forces, [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(series[1].samples[1].sample_index, 1);
     }
 
     #[test]

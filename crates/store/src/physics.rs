@@ -204,17 +204,18 @@ impl Store {
                 [gesture.0],
             )?;
         }
-        for j in joints {
+        for (joint_index, j) in joints.iter().enumerate() {
             insert_rows(
                 &tx,
                 "GESTURE_PHYSICS",
-                "PLAYER_GESTURES_SEQ_ID, JOINT, SAMPLE_INDEX, BASE_TIME_S, FORCE_X_N, FORCE_Y_N, \
-                 FORCE_Z_N, TORQUE_X_N_M, TORQUE_Y_N_M, TORQUE_Z_N_M, IMPULSE_X_N_S, \
+                "PLAYER_GESTURES_SEQ_ID, JOINT_INDEX, JOINT, SAMPLE_INDEX, BASE_TIME_S, FORCE_X_N, \
+                 FORCE_Y_N, FORCE_Z_N, TORQUE_X_N_M, TORQUE_Y_N_M, TORQUE_Z_N_M, IMPULSE_X_N_S, \
                  IMPULSE_Y_N_S, IMPULSE_Z_N_S, ANGLE_X_RAD, ANGLE_Y_RAD, ANGLE_Z_RAD",
                 j.samples.iter().map(|s| {
                     let r = Cell::Real;
                     [
                         Cell::Int(gesture.0),
+                        Cell::Int(joint_index as i64),
                         Cell::Text(&j.joint),
                         Cell::Int(i64::from(s.sample_index)),
                         r(s.base_time_s),
@@ -328,7 +329,7 @@ impl Store {
                 TORQUE_X_N_M, TORQUE_Y_N_M, TORQUE_Z_N_M, IMPULSE_X_N_S, IMPULSE_Y_N_S,
                 IMPULSE_Z_N_S, ANGLE_X_RAD, ANGLE_Y_RAD, ANGLE_Z_RAD
              FROM GESTURE_PHYSICS WHERE PLAYER_GESTURES_SEQ_ID = ?1
-             ORDER BY GESTURE_PHYSICS_SEQ_ID",
+             ORDER BY JOINT_INDEX, SAMPLE_INDEX",
         )?;
         let mut out: Vec<JointSeries> = Vec::new();
         let mut rows = stmt.query([gesture.0])?;

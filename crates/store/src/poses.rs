@@ -1,16 +1,20 @@
 //! Segment poses of a fused gesture (`SEGMENT_POSE`): each segment's
 //! orientation and the world positions of its two joint centres at every
 //! fused sample, written by `inkine fuse` beside `GESTURE_PHYSICS` and read
-//! by the exports that draw the skeleton (MCAP for Foxglove, OpenSim).
+//! by the exports that draw the skeleton (MCAP for Foxglove, OpenSim). A
+//! segment's series is one row, packed as [`crate::schema::POSE_RECORD_BYTES`]
+//! describes.
 //!
 //! Frames are the project's: world right-handed, y up, x to the athlete's
 //! left, z forward; orientations are unit Hamilton quaternions, segment to
 //! world, stored w, x, y, z.
 
 use crate::Store;
-use crate::bulk::{Cell, insert_rows, with_parents_checked};
+use crate::bulk::with_parents_checked;
 use crate::error::{Result, StoreError};
 use crate::model::GestureId;
+use crate::schema::POSE_RECORD_BYTES;
+use rusqlite::params;
 use serde::{Deserialize, Serialize};
 
 /// One segment at one fused sample.
@@ -66,36 +70,20 @@ impl Store {
             "DELETE FROM SEGMENT_POSE WHERE PLAYER_GESTURES_SEQ_ID = ?1",
             [gesture.0],
         )?;
+        let mut insert = tx.prepare(
+            "INSERT INTO SEGMENT_POSE (PLAYER_GESTURES_SEQ_ID, SEGMENT_INDEX, SEGMENT, SAMPLES, POSES)
+             VALUES (?1, ?2, ?3, ?4, ?5)",
+        )?;
         for (i, s) in segments.iter().enumerate() {
-            insert_rows(
-                &tx,
-                "SEGMENT_POSE",
-                "PLAYER_GESTURES_SEQ_ID, SEGMENT_INDEX, SEGMENT, SAMPLE_INDEX, BASE_TIME_S, \
-                 QUAT_W, QUAT_X, QUAT_Y, QUAT_Z, PROXIMAL_X_M, PROXIMAL_Y_M, PROXIMAL_Z_M, \
-                 DISTAL_X_M, DISTAL_Y_M, DISTAL_Z_M",
-                s.samples.iter().map(|p| {
-                    let (q, a, b) = (p.orientation_wxyz, p.proximal_world_m, p.distal_world_m);
-                    let r = Cell::Real;
-                    [
-                        Cell::Int(gesture.0),
-                        Cell::Int(i as i64),
-                        Cell::Text(&s.segment),
-                        Cell::Int(i64::from(p.sample_index)),
-                        r(p.base_time_s),
-                        r(q[0]),
-                        r(q[1]),
-                        r(q[2]),
-                        r(q[3]),
-                        r(a[0]),
-                        r(a[1]),
-                        r(a[2]),
-                        r(b[0]),
-                        r(b[1]),
-                        r(b[2]),
-                    ]
-                }),
-            )?;
+            insert.execute(params![
+                gesture.0,
+                i as i64,
+                s.segment,
+                s.samples.len() as i64,
+                pack(&s.samples),
+            ])?;
         }
+        drop(insert);
         tx.commit()?;
         Ok(())
     }
@@ -106,35 +94,61 @@ impl Store {
     pub fn poses(&self, gesture: GestureId) -> Result<Vec<SegmentPoseSeries>> {
         self.gesture(gesture)?;
         let mut stmt = self.conn.prepare(
-            "SELECT SEGMENT, SAMPLE_INDEX, BASE_TIME_S, QUAT_W, QUAT_X, QUAT_Y, QUAT_Z,
-                PROXIMAL_X_M, PROXIMAL_Y_M, PROXIMAL_Z_M, DISTAL_X_M, DISTAL_Y_M, DISTAL_Z_M
-             FROM SEGMENT_POSE WHERE PLAYER_GESTURES_SEQ_ID = ?1
-             ORDER BY SEGMENT_INDEX, SAMPLE_INDEX",
+            "SELECT SEGMENT, POSES FROM SEGMENT_POSE WHERE PLAYER_GESTURES_SEQ_ID = ?1
+             ORDER BY SEGMENT_INDEX",
         )?;
-        let mut out: Vec<SegmentPoseSeries> = Vec::new();
+        let mut out = Vec::new();
         let mut rows = stmt.query([gesture.0])?;
         while let Some(r) = rows.next()? {
             let segment: String = r.get(0)?;
-            let v = |i: usize| -> rusqlite::Result<[f64; 3]> {
-                Ok([r.get(i)?, r.get(i + 1)?, r.get(i + 2)?])
-            };
-            let p = SegmentPose {
-                sample_index: r.get(1)?,
-                base_time_s: r.get(2)?,
-                orientation_wxyz: [r.get(3)?, r.get(4)?, r.get(5)?, r.get(6)?],
-                proximal_world_m: v(7)?,
-                distal_world_m: v(10)?,
-            };
-            match out.last_mut() {
-                Some(last) if last.segment == segment => last.samples.push(p),
-                _ => out.push(SegmentPoseSeries {
-                    segment,
-                    samples: vec![p],
-                }),
-            }
+            let packed: Vec<u8> = r.get(1)?;
+            let samples = unpack(&packed).ok_or_else(|| StoreError::Invalid {
+                field: "SEGMENT_POSE.POSES",
+                value: format!("gesture {} {segment}", gesture.0),
+                why: "whole pose records",
+            })?;
+            out.push(SegmentPoseSeries { segment, samples });
         }
         Ok(out)
     }
+}
+
+/// A series as `SEGMENT_POSE.POSES` packs it.
+fn pack(samples: &[SegmentPose]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(samples.len() * POSE_RECORD_BYTES);
+    for p in samples {
+        out.extend_from_slice(&p.sample_index.to_le_bytes());
+        let values = std::iter::once(&p.base_time_s)
+            .chain(&p.orientation_wxyz)
+            .chain(&p.proximal_world_m)
+            .chain(&p.distal_world_m);
+        for v in values {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    out
+}
+
+/// [`pack`]'s inverse; `None` unless `bytes` is whole records.
+fn unpack(bytes: &[u8]) -> Option<Vec<SegmentPose>> {
+    if !bytes.len().is_multiple_of(POSE_RECORD_BYTES) {
+        return None;
+    }
+    let records = bytes.chunks_exact(POSE_RECORD_BYTES).map(|r| {
+        let (index, values) = r.split_at(4);
+        let mut v = [0.0; 11];
+        for (x, b) in v.iter_mut().zip(values.chunks_exact(8)) {
+            *x = f64::from_le_bytes(b.try_into().unwrap_or_default());
+        }
+        SegmentPose {
+            sample_index: u32::from_le_bytes(index.try_into().unwrap_or_default()),
+            base_time_s: v[0],
+            orientation_wxyz: [v[1], v[2], v[3], v[4]],
+            proximal_world_m: [v[5], v[6], v[7]],
+            distal_world_m: [v[8], v[9], v[10]],
+        }
+    });
+    Some(records.collect())
 }
 
 fn pose_is_finite(p: &SegmentPose) -> bool {
@@ -202,7 +216,45 @@ mod tests {
             .find(|(n, _)| n == "SEGMENT_POSE")
             .unwrap()
             .1;
-        assert_eq!(rows, 14);
+        // one row per segment
+        assert_eq!(rows, 2);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn packed_poses_round_trip_exactly(
+            raw in proptest::collection::vec((proptest::num::u32::ANY, proptest::array::uniform11(proptest::num::f64::ANY)), 0..40),
+        ) {
+            let samples: Vec<SegmentPose> = raw
+                .iter()
+                .map(|(i, v)| SegmentPose {
+                    sample_index: *i,
+                    base_time_s: v[0],
+                    orientation_wxyz: [v[1], v[2], v[3], v[4]],
+                    proximal_world_m: [v[5], v[6], v[7]],
+                    distal_world_m: [v[8], v[9], v[10]],
+                })
+                .collect();
+            let packed = pack(&samples);
+            proptest::prop_assert_eq!(packed.len(), samples.len() * POSE_RECORD_BYTES);
+            let back = unpack(&packed).unwrap();
+            // bit for bit, NaN payloads included
+            let bits = |s: &[SegmentPose]| -> Vec<u64> {
+                s.iter()
+                    .flat_map(|p| {
+                        std::iter::once(u64::from(p.sample_index))
+                            .chain(std::iter::once(p.base_time_s.to_bits()))
+                            .chain(p.orientation_wxyz.iter().map(|x| x.to_bits()))
+                            .chain(p.proximal_world_m.iter().map(|x| x.to_bits()))
+                            .chain(p.distal_world_m.iter().map(|x| x.to_bits()))
+                    })
+                    .collect()
+            };
+            proptest::prop_assert_eq!(bits(&back), bits(&samples));
+            if !packed.is_empty() {
+                proptest::prop_assert!(unpack(&packed[1..]).is_none());
+            }
+        }
     }
 
     #[test]

@@ -370,8 +370,61 @@ ALTER TABLE SESSION_DATA ADD COLUMN FACE_CHEST_NODE TEXT CHECK (FACE_CHEST_NODE 
 ALTER TABLE SESSION_DATA ADD COLUMN FACE_WAIST_NODE TEXT CHECK (FACE_WAIST_NODE IN ('anterior', 'posterior', 'lateral', 'medial'));
 "#;
 
+/// Migration 6, for the day of cards (`fuse` wrote 5.5 million rows a day
+/// of 100 pitches, half of them poses):
+/// - GESTURE_PHYSICS keyed by (gesture, joint, sample) in one B-tree. The
+///   thesis' layout (a sequence id, plus the unique and by-gesture indices
+///   it needs) kept three. `JOINT_INDEX` is the joint's place in the fused
+///   chain (the order `fuse` wrote them in), proximal first.
+/// - SEGMENT_POSE holds one row per segment of a fused gesture, its poses
+///   packed in `POSES` (see [`POSE_RECORD_BYTES`]): the exports read a
+///   segment's series whole and nothing queries single poses, so a row per
+///   sample was only cost. Poses fused before are dropped (`inkine fuse`
+///   writes them again; the exports say so).
+const V6: &str = r#"
+CREATE TABLE GESTURE_PHYSICS_V6 (
+    PLAYER_GESTURES_SEQ_ID INTEGER NOT NULL REFERENCES PLAYER_GESTURES ON DELETE CASCADE,
+    JOINT_INDEX            INTEGER NOT NULL,
+    JOINT                  TEXT NOT NULL,
+    SAMPLE_INDEX           INTEGER NOT NULL,
+    BASE_TIME_S            REAL NOT NULL,
+    FORCE_X_N REAL NOT NULL, FORCE_Y_N REAL NOT NULL, FORCE_Z_N REAL NOT NULL,
+    TORQUE_X_N_M REAL NOT NULL, TORQUE_Y_N_M REAL NOT NULL, TORQUE_Z_N_M REAL NOT NULL,
+    IMPULSE_X_N_S REAL NOT NULL, IMPULSE_Y_N_S REAL NOT NULL, IMPULSE_Z_N_S REAL NOT NULL,
+    ANGLE_X_RAD REAL NOT NULL, ANGLE_Y_RAD REAL NOT NULL, ANGLE_Z_RAD REAL NOT NULL,
+    PRIMARY KEY (PLAYER_GESTURES_SEQ_ID, JOINT_INDEX, SAMPLE_INDEX)
+) WITHOUT ROWID;
+INSERT INTO GESTURE_PHYSICS_V6
+SELECT p.PLAYER_GESTURES_SEQ_ID, j.JOINT_INDEX, p.JOINT, p.SAMPLE_INDEX, p.BASE_TIME_S,
+    p.FORCE_X_N, p.FORCE_Y_N, p.FORCE_Z_N, p.TORQUE_X_N_M, p.TORQUE_Y_N_M, p.TORQUE_Z_N_M,
+    p.IMPULSE_X_N_S, p.IMPULSE_Y_N_S, p.IMPULSE_Z_N_S, p.ANGLE_X_RAD, p.ANGLE_Y_RAD, p.ANGLE_Z_RAD
+FROM GESTURE_PHYSICS p JOIN (
+    SELECT PLAYER_GESTURES_SEQ_ID, JOINT,
+        ROW_NUMBER() OVER (PARTITION BY PLAYER_GESTURES_SEQ_ID
+                           ORDER BY MIN(GESTURE_PHYSICS_SEQ_ID)) - 1 AS JOINT_INDEX
+    FROM GESTURE_PHYSICS GROUP BY PLAYER_GESTURES_SEQ_ID, JOINT
+) j USING (PLAYER_GESTURES_SEQ_ID, JOINT);
+DROP TABLE GESTURE_PHYSICS;
+ALTER TABLE GESTURE_PHYSICS_V6 RENAME TO GESTURE_PHYSICS;
+DROP TABLE SEGMENT_POSE;
+CREATE TABLE SEGMENT_POSE (
+    PLAYER_GESTURES_SEQ_ID INTEGER NOT NULL REFERENCES PLAYER_GESTURES ON DELETE CASCADE,
+    SEGMENT_INDEX          INTEGER NOT NULL,
+    SEGMENT                TEXT NOT NULL,
+    SAMPLES                INTEGER NOT NULL CHECK (SAMPLES >= 0),
+    POSES                  BLOB NOT NULL CHECK (length(POSES) = SAMPLES * 92),
+    PRIMARY KEY (PLAYER_GESTURES_SEQ_ID, SEGMENT_INDEX)
+);
+"#;
+
+/// Bytes per sample in `SEGMENT_POSE.POSES`, little-endian: the sample index
+/// (u32), then as f64 the base-station time (s), the segment-to-world
+/// quaternion w, x, y, z, and the proximal and distal joint centres x, y, z
+/// (world, m).
+pub const POSE_RECORD_BYTES: usize = 4 + 11 * 8;
+
 /// Every migration, in order; index *i* takes version *i* to *i + 1*.
-pub const MIGRATIONS: &[&str] = &[V1, V2, V3, V4, V5];
+pub const MIGRATIONS: &[&str] = &[V1, V2, V3, V4, V5, V6];
 
 /// The version a fully migrated database has.
 pub const SCHEMA_VERSION: u32 = MIGRATIONS.len() as u32;
