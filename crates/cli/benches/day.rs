@@ -228,30 +228,33 @@ fn run_stats(day: &Day, store: &Store) -> usize {
     s[0].gestures.len()
 }
 
-/// Each stage once, timed, leaving a snapshot after each for the per-stage
-/// benches: (after import, after calibrate, after fuse).
+/// Each stage once, timed as its command runs (open, work, close: the last
+/// checkpoint of the WAL is part of the work), leaving a snapshot after each
+/// for the per-stage benches: (after import, after calibrate, after fuse).
 fn snapshots(day: &Day) -> (PathBuf, PathBuf, PathBuf) {
     let imported = copy_db(&day.template, &day.root.join("imported.db"));
     let t = Instant::now();
     let mut store = Store::open(&imported).expect("open");
     let rows = run_import(day, &mut store);
-    let t_import = t.elapsed();
     drop(store);
+    let t_import = t.elapsed();
     let calibrated = copy_db(&imported, &day.root.join("calibrated.db"));
     let t = Instant::now();
     let mut store = Store::open(&calibrated).expect("open");
     let calib_rows = run_calibrate(day, &mut store);
-    let t_calibrate = t.elapsed();
     drop(store);
+    let t_calibrate = t.elapsed();
     let fused = copy_db(&calibrated, &day.root.join("fused.db"));
     let t = Instant::now();
     let mut store = Store::open(&fused).expect("open");
     let n = run_fuse(day, &mut store, FusionModeArg::Direct);
+    drop(store);
     let t_fuse = t.elapsed();
     let t = Instant::now();
+    let store = Store::open(&fused).expect("open");
     run_stats(day, &store);
-    let t_stats = t.elapsed();
     drop(store);
+    let t_stats = t.elapsed();
     let s = |d: Duration| d.as_secs_f64();
     eprintln!(
         "day, one pass: import {:.2} s ({rows} sample rows), calibrate {:.2} s ({calib_rows} \

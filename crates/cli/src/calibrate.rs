@@ -273,9 +273,8 @@ pub struct NodeResult {
 
 /// Gesture-nodes read, calibrated and written per round. Rounds overlap:
 /// while one round's gesture-nodes are calibrated on the cores, the
-/// database writes the round before and reads the round after (one
-/// connection, so those two stay in turn), and a day's raw samples never
-/// sit in memory at once.
+/// database writes the round before and, on a second connection, reads the
+/// round after; a day's raw samples never sit in memory at once.
 const ROUND: usize = 32;
 
 /// One round's calibrated rows, by gesture-node: (stream rows, low rows).
@@ -330,6 +329,7 @@ fn calibrate_all(
             .map(|&(g, n)| RawNode::load(store, g, n))
             .collect::<anyhow::Result<Vec<_>>>()
     };
+    let mut reader = store.reader()?;
     let mut rounds = work.chunks(ROUND);
     let mut raw = load(store, rounds.next())?;
     let mut written: Option<(Vec<(GestureId, u8)>, Calibrated)> = None;
@@ -343,10 +343,27 @@ fn calibrate_all(
                     .collect::<anyhow::Result<Calibrated>>()
             },
             || -> anyhow::Result<_> {
-                if let Some((which, rows)) = written.take() {
-                    write_round(store, &which, rows, &mut results)?;
+                let mut write = |store: &mut Store| -> anyhow::Result<()> {
+                    if let Some((which, rows)) = written.take() {
+                        write_round(store, &which, rows, &mut results)?;
+                    }
+                    Ok(())
+                };
+                match reader.as_mut() {
+                    // the next round read on the second connection meanwhile
+                    Some(reader) => {
+                        // moved in: a connection may move between threads, not be shared
+                        let reader: &mut Store = reader;
+                        let (wrote, next) =
+                            rayon::join(|| write(store), move || load(reader, next));
+                        wrote?;
+                        next
+                    }
+                    None => {
+                        write(store)?;
+                        load(store, next)
+                    }
                 }
-                load(store, next)
             },
         );
         let next = io?;

@@ -525,7 +525,8 @@ pub fn fuse_gestures(
     let total = work.len() as u64;
     let mut done = 0;
     // Rounds overlap: while one round's gestures are fused on the cores, the
-    // database writes the round before and reads the round after.
+    // database writes the round before and, on a second connection, reads the
+    // round after.
     let load_round = |store: &Store,
                       round: Option<&[Work<'_>]>,
                       models: &mut BTreeMap<u8, Arc<NodeCalibration>>,
@@ -544,8 +545,10 @@ pub fn fuse_gestures(
     };
     // the physics writers check their parents: no per-row checks in between
     store.bulk(|store| -> anyhow::Result<()> {
+        let mut reader = store.reader()?;
+        let mut load_skipped = Vec::new();
         let mut rounds = work.chunks(ROUND);
-        let mut loaded = load_round(store, rounds.next(), &mut models, &mut skipped);
+        let mut loaded = load_round(store, rounds.next(), &mut models, &mut load_skipped);
         let mut results: Vec<(Gesture, anyhow::Result<Fused>)> = Vec::new();
         let mut round_len = ROUND.min(work.len());
         while round_len > 0 {
@@ -562,13 +565,25 @@ pub fn fuse_gestures(
                         .collect::<Vec<_>>()
                 },
                 || -> anyhow::Result<_> {
-                    write_results(
-                        store,
-                        std::mem::take(&mut results),
-                        &mut fused,
-                        &mut skipped,
-                    )?;
-                    Ok(load_round(store, next, &mut models, &mut skipped))
+                    let ready = std::mem::take(&mut results);
+                    let (models, load_skipped) = (&mut models, &mut load_skipped);
+                    match reader.as_mut() {
+                        // the next round read on the second connection meanwhile
+                        Some(reader) => {
+                            // moved in: a connection may move between threads, not be shared
+                            let reader: &mut Store = reader;
+                            let (wrote, next) = rayon::join(
+                                || write_results(store, ready, &mut fused, &mut skipped),
+                                move || load_round(reader, next, models, load_skipped),
+                            );
+                            wrote?;
+                            Ok(next)
+                        }
+                        None => {
+                            write_results(store, ready, &mut fused, &mut skipped)?;
+                            Ok(load_round(store, next, models, load_skipped))
+                        }
+                    }
                 },
             );
             loaded = io?;
@@ -577,7 +592,9 @@ pub fn fuse_gestures(
             round_len = next.map_or(0, <[_]>::len);
             progress(done, total);
         }
-        write_results(store, results, &mut fused, &mut skipped)
+        write_results(store, results, &mut fused, &mut skipped)?;
+        skipped.append(&mut load_skipped);
+        Ok(())
     })?;
     for s in &sessions {
         let stats = store.pitch_stats(s.id)?;

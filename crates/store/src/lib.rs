@@ -82,6 +82,30 @@ impl Store {
         Ok(store)
     }
 
+    /// A second connection to the same database file, for reading on
+    /// another thread while this one writes (WAL readers never wait for the
+    /// writer, and see what was committed when each query starts); `None`
+    /// for a database in memory, which has no second connection.
+    pub fn reader(&self) -> Result<Option<Store>> {
+        let path = match self.conn.path() {
+            Some(p) if !p.is_empty() => p.to_owned(),
+            _ => return Ok(None),
+        };
+        let conn = Connection::open_with_flags(
+            &path,
+            rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX,
+        )?;
+        conn.pragma_update(None, "cache_size", -65536)?;
+        conn.pragma_update(None, "mmap_size", 1_i64 << 30)?;
+        conn.busy_timeout(std::time::Duration::from_secs(10))?;
+        // the schema is this store's, migrated when it opened
+        Ok(Some(Self {
+            checkpointer: None,
+            conn,
+            bulk_depth: 0,
+        }))
+    }
+
     /// A private database in memory (tests, benches, one-shot tools).
     pub fn open_in_memory() -> Result<Self> {
         Self::setup(Connection::open_in_memory()?, schema::SCHEMA_VERSION)
@@ -287,6 +311,43 @@ mod tests {
             .collect();
         assert_eq!(forces, [1.0, 2.0, 3.0, 4.0]);
         assert_eq!(series[1].samples[1].sample_index, 1);
+    }
+
+    #[test]
+    fn a_reader_sees_what_was_committed_and_cannot_write() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.db");
+        let mut store = Store::open(&path).unwrap();
+        assert!(Store::open_in_memory().unwrap().reader().unwrap().is_none());
+        let reader = store
+            .reader()
+            .unwrap()
+            .expect("a file has a second connection");
+        store.upsert_node(4, 1, "").unwrap();
+        assert!(reader.nodes().unwrap().iter().any(|n| n.id == 4));
+        let err = reader
+            .conn
+            .execute("INSERT INTO NODE_DATA (NODE_ID) VALUES (5)", [])
+            .unwrap_err();
+        assert!(err.to_string().contains("readonly"), "{err}");
+        // a bulk scope restores the checks whatever it returns
+        let r: Result<()> = store.bulk(|s| {
+            assert_eq!(s.bulk_depth, 1);
+            s.bulk(|s| {
+                assert_eq!(s.bulk_depth, 2);
+                Err(StoreError::NotFound {
+                    what: "node",
+                    id: 9,
+                })
+            })
+        });
+        assert!(r.is_err());
+        assert_eq!(store.bulk_depth, 0);
+        let fk: i64 = store
+            .conn
+            .pragma_query_value(None, "foreign_keys", |r| r.get(0))
+            .unwrap();
+        assert_eq!(fk, 1);
     }
 
     #[test]
