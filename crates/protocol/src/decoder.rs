@@ -1,7 +1,17 @@
 //! The streaming host decoder: a log image of any size in, records with
 //! unwrapped node time out, and an exact account of every byte.
 //!
-//! The image is read through [`std::io::Read`] in 64 KiB chunks, never whole.
+//! The image is never held whole. Two ways in, one block state machine
+//! (see [`crate::source`]):
+//!
+//! - [`LogDecoder::new`] over any [`std::io::Read`]: the image is copied in
+//!   64 KiB chunks into the decoder's buffer and decoded from there.
+//! - [`LogDecoder::from_buf_read`] over any [`std::io::BufRead`]: blocks are
+//!   decoded straight out of the reader's own buffer, so an in-memory image
+//!   (`&[u8]`, `Cursor<Vec<u8>>`) is never copied and a
+//!   `BufReader<File>` costs only the kernel's copy. The faster way in
+//!   wherever the source is, or can be, a `BufRead`.
+//!
 //! A sector that fails its checks costs only itself: the decoder records the
 //! problem, scans forward for the next magic (at any byte offset, so images
 //! with inserted or missing bytes resynchronise too) and carries on.
@@ -15,11 +25,10 @@ use crate::block::{
 };
 use crate::columns::BlockColumns;
 use crate::record::{Record, RecordKind};
+use crate::source::{BufSource, ReadSource, Source};
 use crate::time::unwrap_near;
 use std::collections::BTreeMap;
-use std::io::{self, Read};
-
-const READ_CHUNK: usize = 64 * 1024;
+use std::io::{self, BufRead, Read};
 
 /// A record with the node that logged it and its unwrapped node time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -235,12 +244,12 @@ struct NodeState {
 }
 
 /// Streams records out of a log image. See the module docs.
-pub struct LogDecoder<R> {
-    reader: R,
-    buf: Vec<u8>,
-    start: usize,
-    end: usize,
-    eof: bool,
+///
+/// `S` is where the bytes come from: a [`ReadSource`] for a decoder made
+/// with [`LogDecoder::new`], a [`BufSource`] for one made with
+/// [`LogDecoder::from_buf_read`]. Both decode alike.
+pub struct LogDecoder<S> {
+    source: S,
     offset: u64,
     /// Per node id, indexed by it: one array index per block instead of a
     /// map search.
@@ -394,15 +403,30 @@ impl Iterator for BlockRecordsOf<'_> {
 
 impl ExactSizeIterator for BlockRecordsOf<'_> {}
 
-impl<R: Read> LogDecoder<R> {
-    /// A decoder over any reader; wrap files in nothing, it reads in large chunks.
+impl<R: Read> LogDecoder<ReadSource<R>> {
+    /// A decoder over any reader; wrap files in nothing, it reads in large
+    /// chunks (64 KiB) into its own buffer.
     pub fn new(reader: R) -> Self {
+        Self::with_source(ReadSource::new(reader))
+    }
+}
+
+impl<B: BufRead> LogDecoder<BufSource<B>> {
+    /// A decoder that parses blocks straight out of the reader's own buffer:
+    /// no copy for `&[u8]` or a `Cursor<Vec<u8>>`, and only the kernel's
+    /// for a `BufReader<File>` (give it a large capacity, e.g. 256 KiB).
+    /// The same blocks, records, times and account as [`LogDecoder::new`];
+    /// only [`LogAccount::bytes_read`] differs before the end, counting the
+    /// bytes decoded rather than read ahead.
+    pub fn from_buf_read(reader: B) -> Self {
+        Self::with_source(BufSource::new(reader))
+    }
+}
+
+impl<S: Source> LogDecoder<S> {
+    fn with_source(source: S) -> Self {
         Self {
-            reader,
-            buf: vec![0; READ_CHUNK + BLOCK_LEN],
-            start: 0,
-            end: 0,
-            eof: false,
+            source,
             offset: 0,
             nodes: Box::new(std::array::from_fn(|_| NodeState::default())),
             account: LogAccount::default(),
@@ -436,7 +460,7 @@ impl<R: Read> LogDecoder<R> {
     }
 
     /// An iterator over all records; I/O errors end it with an `Err`.
-    pub fn records(&mut self) -> Records<'_, R> {
+    pub fn records(&mut self) -> Records<'_, S> {
         // records of a block already handed out by next_block are not repeated
         Records {
             decoder: self,
@@ -467,36 +491,8 @@ impl<R: Read> LogDecoder<R> {
     }
 
     fn consume(&mut self, n: usize) {
-        self.start += n;
+        self.source.consume(n);
         self.offset += n as u64;
-    }
-
-    /// Tops the buffer up to at least one block, unless the reader is done.
-    fn fill(&mut self) -> io::Result<()> {
-        if self.end - self.start >= BLOCK_LEN || self.eof {
-            return Ok(());
-        }
-        self.buf.copy_within(self.start..self.end, 0);
-        self.end -= self.start;
-        self.start = 0;
-        while self.end < self.buf.len() {
-            match self.reader.read(&mut self.buf[self.end..]) {
-                Ok(0) => {
-                    self.eof = true;
-                    break;
-                }
-                Ok(n) => {
-                    self.end += n;
-                    self.account.bytes_read += n as u64;
-                    if self.end - self.start >= BLOCK_LEN && self.end >= READ_CHUNK {
-                        break;
-                    }
-                }
-                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-                Err(e) => return Err(e),
-            }
-        }
-        Ok(())
     }
 
     fn add_issue(&mut self, issue: BlockIssue) {
@@ -533,25 +529,26 @@ impl<R: Read> LogDecoder<R> {
         self.consume(1);
         let mut skipped = 1u64;
         loop {
-            let hay = &self.buf[self.start..self.end];
+            let hay = self.source.window(MAGIC.len())?;
             if let Some(i) = hay.windows(MAGIC.len()).position(|w| w == MAGIC) {
                 self.consume(i);
                 return Ok(skipped + i as u64);
             }
-            if self.eof {
+            if hay.len() < MAGIC.len() {
+                // the end of the image
                 let n = hay.len();
                 self.consume(n);
                 return Ok(skipped + n as u64);
             }
-            let keep = (MAGIC.len() - 1).min(hay.len());
-            let n = hay.len() - keep;
+            // a magic may start in the last bytes and end in the next window
+            let n = hay.len() - (MAGIC.len() - 1);
             self.consume(n);
             skipped += n as u64;
-            self.fill()?;
         }
     }
 
     fn end_of_image(&mut self) {
+        self.account.bytes_read = self.source.bytes_read();
         if self.finished {
             return;
         }
@@ -569,15 +566,14 @@ impl<R: Read> LogDecoder<R> {
     /// Moves to the next valid block; false at the end of the image.
     fn advance(&mut self, output: Output) -> io::Result<bool> {
         loop {
-            self.fill()?;
-            let avail = self.end - self.start;
-            if avail == 0 {
-                self.end_of_image();
-                return Ok(false);
-            }
-            if avail < BLOCK_LEN {
-                let rest = &self.buf[self.start..self.end];
-                if is_blank(rest) {
+            let window = self.source.window(BLOCK_LEN)?;
+            let Some(sector) = window.first_chunk::<BLOCK_LEN>() else {
+                let avail = window.len();
+                if avail == 0 {
+                    self.end_of_image();
+                    return Ok(false);
+                }
+                if is_blank(window) {
                     // the image ends in erased space: nothing to lose there
                     self.account.trailing_blank_bytes += avail as u64;
                 } else {
@@ -592,10 +588,7 @@ impl<R: Read> LogDecoder<R> {
                 }
                 self.consume(avail);
                 continue;
-            }
-            let sector: &[u8; BLOCK_LEN] = self.buf[self.start..self.start + BLOCK_LEN]
-                .try_into()
-                .expect("one block");
+            };
             let nodes = &self.nodes;
             // a block's anchor unwraps near the last one its node delivered
             let anchor_of = |header: &BlockHeader| {
@@ -687,6 +680,7 @@ impl<R: Read> LogDecoder<R> {
                     self.account.blocks_read += 1;
                     self.account.records_decoded += u64::from(header.record_count);
                     self.consume(BLOCK_LEN);
+                    self.account.bytes_read = self.source.bytes_read();
                     return Ok(true);
                 }
                 Err(BlockError::Blank) => {
@@ -727,12 +721,12 @@ fn add_block(acc: &mut NodeAccount, checked: &Checked) {
 }
 
 /// Iterator over every record of an image; see [`LogDecoder::records`].
-pub struct Records<'a, R> {
-    decoder: &'a mut LogDecoder<R>,
+pub struct Records<'a, S> {
+    decoder: &'a mut LogDecoder<S>,
     cursor: RecordCursor,
 }
 
-impl<R: Read> Iterator for Records<'_, R> {
+impl<S: Source> Iterator for Records<'_, S> {
     type Item = io::Result<TimedRecord>;
 
     fn next(&mut self) -> Option<Self::Item> {

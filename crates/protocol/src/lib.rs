@@ -2,8 +2,10 @@
 //! host: sample records, SD log blocks, radio frames and node time.
 //!
 //! `no_std` and allocation-free by default; the `std` feature adds the
-//! streaming host decoder ([`LogDecoder`]) and the clock aligner
-//! ([`Aligner`]).
+//! streaming host decoder ([`LogDecoder`], over a [`std::io::Read`] with
+//! [`LogDecoder::new`] or, without copying the image, over a
+//! [`std::io::BufRead`] with [`LogDecoder::from_buf_read`]) and the clock
+//! aligner ([`Aligner`]).
 //!
 //! Two ways to read records: one [`Record`] value at a time
 //! ([`BlockView::records`], [`LogDecoder::records`]), or a whole block at a
@@ -97,6 +99,8 @@ pub mod time;
 pub mod align;
 #[cfg(feature = "std")]
 pub mod decoder;
+#[cfg(feature = "std")]
+pub mod source;
 
 pub use block::{
     BLOCK_LEN, BlockBuilder, BlockError, BlockHeader, BlockView, MAX_RECORDS_PER_BLOCK, PushError,
@@ -117,3 +121,5 @@ pub use decoder::{
     BlockIssue, BlockProblem, ColumnBlock, DecodedBlock, LogAccount, LogDecoder, NodeAccount,
     TimedRecord, decode_all,
 };
+#[cfg(feature = "std")]
+pub use source::{BufSource, ReadSource, Source};

@@ -40,8 +40,20 @@ fn image(n: usize) -> (Vec<u8>, Vec<Vec<Record>>) {
     (out, per_block)
 }
 
+/// Decodes through `Read` ([`decode_all`]), checking on the way that the
+/// `BufRead` path, fed in 61-byte slices so that blocks straddle them,
+/// delivers exactly the same records and account.
 fn decode(bytes: &[u8]) -> (Vec<TimedRecord>, LogAccount) {
-    decode_all(bytes).expect("in-memory reads do not fail")
+    let decoded = decode_all(bytes).expect("in-memory reads do not fail");
+    let mut dec = LogDecoder::from_buf_read(std::io::BufReader::with_capacity(61, bytes));
+    let records: Vec<TimedRecord> = dec
+        .records()
+        .collect::<std::io::Result<_>>()
+        .expect("in-memory reads do not fail");
+    assert_eq!(records, decoded.0, "BufRead path records");
+    let account = dec.finish().expect("in-memory reads do not fail");
+    assert_eq!(account, decoded.1, "BufRead path account");
+    decoded
 }
 
 /// Every byte is in a delivered block, a lost region, or trailing blank space.
