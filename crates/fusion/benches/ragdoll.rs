@@ -3,6 +3,11 @@
 //! path, next to 1000 bare Rapier steps of the same skeleton. One iteration is 1 s of
 //! data, so real-time multiple = 1 s / time per iteration.
 
+// The tests' simulator-to-fusion names and frames (one definition for both).
+#[allow(dead_code)]
+#[path = "../tests/sim_support/skeleton.rs"]
+mod skeleton;
+
 use criterion::{Criterion, criterion_group, criterion_main};
 use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
 use inkine_fusion::kinetics::{GestureInput, NodeStream};
@@ -13,21 +18,12 @@ use inkine_fusion::skeleton::{
 use inkine_sim::body::Segment;
 use inkine_sim::gesture::GestureKind;
 use inkine_sim::scenario::Scenario;
-use inkine_sim::sensor::{MotionSource, NodeId, Placement, SensorErrors};
-use nalgebra::{Rotation3, UnitQuaternion};
+use inkine_sim::sensor::{MotionSource, Placement, SensorErrors};
+use nalgebra::UnitQuaternion;
+use skeleton::{node_of, orientation, q_isb};
 use std::hint::black_box;
 
 const DT: f64 = 1e-3;
-
-fn node_of(segment: Segment) -> NodeId {
-    match segment {
-        Segment::Pelvis => NodeId::Waist,
-        Segment::Thorax => NodeId::Sternum,
-        Segment::UpperArm => NodeId::UpperArm,
-        Segment::Forearm => NodeId::Forearm,
-        Segment::Hand => NodeId::Hand,
-    }
-}
 
 /// The simulator's pitch as node streams, with the fusion's own default skeleton (the
 /// bench measures time, not accuracy) and the simulator's node placement.
@@ -40,9 +36,7 @@ fn framed_pitch() -> (Skeleton, GestureInput) {
         ..Scenario::default()
     }
     .build();
-    let q = inkine_frames::world::isb_from_segment()
-        .to_rotation_matrix()
-        .into_inner();
+    let q = q_isb();
     let mut skeleton = Skeleton::pitcher(
         &Anthropometrics::default(),
         BodyTable::DeLeva,
@@ -59,9 +53,7 @@ fn framed_pitch() -> (Skeleton, GestureInput) {
     for (s, p) in skeleton.segments.iter_mut().zip(&placements) {
         s.node = NodePlacement {
             position_m: q.transpose() * p.position_m,
-            segment_to_node: UnitQuaternion::from_rotation_matrix(
-                &Rotation3::from_matrix_unchecked(p.node_to_segment.matrix().transpose() * q),
-            ),
+            segment_to_node: orientation(&(p.node_to_segment.matrix().transpose() * q)),
         };
     }
     let mut nodes = vec![NodeStream::default(); 5];

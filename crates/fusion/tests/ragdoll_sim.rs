@@ -3,119 +3,22 @@
 //! orientations), against their exact truth: the free ragdoll with the default joint
 //! limits on, the swing with the bat in the hand.
 
-use inkine_frames::Orientation;
+#[allow(dead_code)]
+mod sim_support;
+
 use inkine_fusion::angles::{angle_series, wrap_pi};
 use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
 use inkine_fusion::kinetics::{FusionOutput, GestureInput, NodeStream};
 use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
-use inkine_fusion::skeleton::{
-    BatModel, Handedness, HeldMass, JointDofs, JointKind, JointLimits, JointModel, NodePlacement,
-    RootMount, SegmentKind, SegmentModel, Skeleton,
-};
+use inkine_fusion::skeleton::Skeleton;
 use inkine_sim::body::Segment;
 use inkine_sim::gesture::GestureKind;
-use inkine_sim::scenario::{Scenario, Session};
-use inkine_sim::sensor::{MotionSource, NodeId, SensorErrors};
-use inkine_sim::skeleton::{BALL_MASS_KG, BALL_RADIUS_M};
+use inkine_sim::scenario::Scenario;
+use inkine_sim::sensor::{MotionSource, SensorErrors};
 use inkine_sim::truth::TruthSample;
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use sim_support::skeleton::{node_of, orientation, skeleton_of, v3};
 
 const DT: f64 = 1e-3;
-
-/// Segment coordinates → ISB coordinates (`v_isb = Q v_segment`).
-fn q_isb() -> Matrix3<f64> {
-    inkine_frames::world::isb_from_segment()
-        .to_rotation_matrix()
-        .into_inner()
-}
-
-fn node_of(segment: Segment) -> NodeId {
-    match segment {
-        Segment::Pelvis => NodeId::Waist,
-        Segment::Thorax => NodeId::Sternum,
-        Segment::UpperArm => NodeId::UpperArm,
-        Segment::Forearm => NodeId::Forearm,
-        Segment::Hand => NodeId::Hand,
-    }
-}
-
-fn kind_of(segment: Segment) -> SegmentKind {
-    match segment {
-        Segment::Pelvis => SegmentKind::Waist,
-        Segment::Thorax => SegmentKind::Chest,
-        Segment::UpperArm => SegmentKind::UpperArm,
-        Segment::Forearm => SegmentKind::Forearm,
-        Segment::Hand => SegmentKind::Hand,
-    }
-}
-
-fn orientation(m: &Matrix3<f64>) -> Orientation {
-    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*m))
-}
-
-/// The fusion skeleton with the simulated athlete's own parameters (the athlete's
-/// measured anthropometrics, in the fusion's segment frames), the default joint limits
-/// (on), a free root (the pitcher strides) and the ball in the hand, or for a swing the
-/// fusion's default bat.
-fn skeleton_of(session: &Session) -> Skeleton {
-    let q = q_isb();
-    let model = &session.truth[0].model;
-    let body = &model.body;
-    let segments = Segment::ALL
-        .iter()
-        .map(|&seg| {
-            let p = body.segment(seg);
-            let placement = session.node(node_of(seg)).expect("node").placement;
-            let n2s = placement.node_to_segment.matrix();
-            SegmentModel {
-                kind: kind_of(seg),
-                length_m: p.length_m,
-                mass_kg: p.mass_kg,
-                com_m: q.transpose() * p.com_m,
-                inertia_com_kg_m2: q.transpose() * p.inertia_com_kg_m2 * q,
-                distal_joint_m: q.transpose() * p.distal_joint_m,
-                node: NodePlacement {
-                    position_m: q.transpose() * placement.position_m,
-                    segment_to_node: orientation(&(n2s.transpose() * q)),
-                },
-            }
-        })
-        .collect();
-    let flexion = JointDofs::Hinge {
-        axis_segment: -Vector3::x(),
-    };
-    let joint = |kind, dofs| JointModel {
-        kind,
-        dofs,
-        limits: JointLimits::defaults(kind),
-    };
-    let hand = body.segment(Segment::Hand);
-    let ball_i = 2.0 / 5.0 * BALL_MASS_KG * BALL_RADIUS_M * BALL_RADIUS_M;
-    let held = if session.truth[0].kind() == GestureKind::Swing {
-        HeldMass::bat(&BatModel::default(), 4, hand.length_m, Handedness::Right)
-    } else {
-        HeldMass {
-            segment: 4,
-            mass_kg: BALL_MASS_KG,
-            position_m: q.transpose() * Vector3::new(BALL_RADIUS_M, -1.3 * hand.length_m, 0.0),
-            inertia_kg_m2: Matrix3::identity() * ball_i,
-        }
-    };
-    Skeleton {
-        segments,
-        joints: vec![
-            joint(JointKind::WaistGround, JointDofs::Ball),
-            joint(JointKind::Trunk, JointDofs::Ball),
-            joint(JointKind::Shoulder, JointDofs::Ball),
-            joint(JointKind::Elbow, JointDofs::Ball),
-            joint(JointKind::Wrist, flexion),
-        ],
-        ground_pivot_world_m: Vector3::new(0.0, body.hip_height_m, 0.0),
-        gravity_world_m_s2: model.gravity_m_s2,
-        held: Some(held),
-        root: RootMount::Free,
-    }
-}
 
 struct Case {
     skeleton: Skeleton,
@@ -145,7 +48,7 @@ fn noise_free_at(kind: GestureKind, before_release_s: f64, after_s: f64, dt: f64
         ..Scenario::default()
     };
     let session = scenario.build();
-    let skeleton = skeleton_of(&session);
+    let skeleton = skeleton_of(&session, true);
     let gt = &session.truth[0];
     let release = gt.instants().release_s.unwrap_or(gt.instants().peak_s);
     let t0 = release - before_release_s;
@@ -177,10 +80,6 @@ fn noise_free_at(kind: GestureKind, before_release_s: f64, after_s: f64, dt: f64
         input,
         truth,
     }
-}
-
-fn v3(a: [f64; 3]) -> Vector3<f64> {
-    Vector3::new(a[0], a[1], a[2])
 }
 
 /// Per joint (fusion order): (force RMS error, moment RMS error) in % of the true peak,

@@ -16,10 +16,9 @@ use inkine_fusion::orientation::{
     GyroIntegrator, HeadingInput, OrientationFilter, Sample, Settings, smooth, smooth_stream,
 };
 use inkine_sim::gesture::GestureKind;
-use inkine_sim::scenario::{Scenario, Session};
 use inkine_sim::sensor::SensorErrors;
 use nalgebra::Vector3;
-use sim_support::{DT, Exact, TrueSignals, exact, stream_of, true_boundaries, truth_of};
+use sim_support::{DT, Exact, TrueSignals, exact, session, stream_of, true_boundaries, truth_of};
 /// Rest included before and after a framed gesture when smoothing, samples.
 const MARGIN: usize = 1400;
 /// Framing boundary tolerance against the true boundaries
@@ -28,18 +27,6 @@ const BOUNDARY_TOLERANCE_MS: f64 = 20.0;
 /// Noise-free accuracy bound, degrees RMS (the target; the worst node
 /// measures 0.008°).
 const NOISE_FREE_LIMIT_DEG: f64 = 0.1;
-
-fn session(kind: GestureKind, errors: SensorErrors, seed: u64) -> Session {
-    Scenario {
-        gestures: vec![kind],
-        errors,
-        seed,
-        lead_in_s: 1.5,
-        rest_s: 1.5,
-        ..Scenario::default()
-    }
-    .build()
-}
 
 fn rms_deg(est: &[Orientation], truth: &[Orientation]) -> f64 {
     let sq: f64 = est

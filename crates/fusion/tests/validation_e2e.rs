@@ -8,27 +8,24 @@
 //! for the protocol's beacon alignment) and the streams interpolated onto one 1 kHz
 //! grid.
 
-use inkine_calib::{
-    NodeCalibration, NodeStream as CalibStream, StreamSettings, assemble_node_stream,
-};
-use inkine_frames::Orientation;
+#[allow(dead_code)]
+mod sim_support;
+
+use inkine_calib::{NodeCalibration, NodeStream as CalibStream};
 use inkine_fusion::angles::{angle_series, wrap_pi};
 use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
 use inkine_fusion::kinetics::{FusionOutput, GestureInput, NodeStream};
 use inkine_fusion::orientation::{Settings, smooth_stream};
 use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
-use inkine_fusion::skeleton::{
-    HeldMass, JointDofs, JointKind, JointLimits, JointModel, NodePlacement, RootMount, SegmentKind,
-    SegmentModel, Skeleton,
-};
-use inkine_protocol::decode_all;
+use inkine_fusion::skeleton::Skeleton;
 use inkine_sim::body::Segment;
 use inkine_sim::gesture::GestureKind;
-use inkine_sim::scenario::{Scenario, Session};
+use inkine_sim::scenario::Session;
 use inkine_sim::sensor::{NodeId, NodeSensor, SensorErrors};
-use inkine_sim::skeleton::{BALL_MASS_KG, BALL_RADIUS_M};
 use inkine_sim::truth::TruthSample;
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Rotation3, Vector3};
+use sim_support::skeleton::{node_of, skeleton_of, v3};
+use sim_support::{session, stream_with};
 
 const DT: f64 = 1e-3;
 /// Samples before ball release and after it in the evaluated window.
@@ -36,101 +33,6 @@ const BEFORE: usize = 250;
 const AFTER: usize = 50;
 /// Rest around the gesture given to the smoother, s.
 const SMOOTH_MARGIN_S: f64 = 1.2;
-
-fn q_isb() -> Matrix3<f64> {
-    inkine_frames::world::isb_from_segment()
-        .to_rotation_matrix()
-        .into_inner()
-}
-
-fn node_of(segment: Segment) -> NodeId {
-    match segment {
-        Segment::Pelvis => NodeId::Waist,
-        Segment::Thorax => NodeId::Sternum,
-        Segment::UpperArm => NodeId::UpperArm,
-        Segment::Forearm => NodeId::Forearm,
-        Segment::Hand => NodeId::Hand,
-    }
-}
-
-fn kind_of(segment: Segment) -> SegmentKind {
-    match segment {
-        Segment::Pelvis => SegmentKind::Waist,
-        Segment::Thorax => SegmentKind::Chest,
-        Segment::UpperArm => SegmentKind::UpperArm,
-        Segment::Forearm => SegmentKind::Forearm,
-        Segment::Hand => SegmentKind::Hand,
-    }
-}
-
-fn orientation(m: &Matrix3<f64>) -> Orientation {
-    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*m))
-}
-
-/// The athlete's skeleton with the node placements; `aligned` uses each node's true
-/// orientation on its segment (after node-to-segment alignment), else the nominal one
-/// (node axes along the segment's).
-fn skeleton_of(session: &Session, aligned: bool) -> Skeleton {
-    let q = q_isb();
-    let model = &session.truth[0].model;
-    let body = &model.body;
-    let segments = Segment::ALL
-        .iter()
-        .map(|&seg| {
-            let p = body.segment(seg);
-            let placement = session.node(node_of(seg)).expect("node").placement;
-            let n2s = if aligned {
-                *placement.node_to_segment.matrix()
-            } else {
-                Matrix3::identity()
-            };
-            SegmentModel {
-                kind: kind_of(seg),
-                length_m: p.length_m,
-                mass_kg: p.mass_kg,
-                com_m: q.transpose() * p.com_m,
-                inertia_com_kg_m2: q.transpose() * p.inertia_com_kg_m2 * q,
-                distal_joint_m: q.transpose() * p.distal_joint_m,
-                node: NodePlacement {
-                    position_m: q.transpose() * placement.position_m,
-                    segment_to_node: orientation(&(n2s.transpose() * q)),
-                },
-            }
-        })
-        .collect();
-    // The default joint limits, on (the free ragdoll enforces them).
-    let joint = |kind, dofs| JointModel {
-        kind,
-        dofs,
-        limits: JointLimits::defaults(kind),
-    };
-    let hand = body.segment(Segment::Hand);
-    Skeleton {
-        segments,
-        joints: vec![
-            joint(JointKind::WaistGround, JointDofs::Ball),
-            joint(JointKind::Trunk, JointDofs::Ball),
-            joint(JointKind::Shoulder, JointDofs::Ball),
-            joint(JointKind::Elbow, JointDofs::Ball),
-            joint(
-                JointKind::Wrist,
-                JointDofs::Hinge {
-                    axis_segment: -Vector3::x(),
-                },
-            ),
-        ],
-        ground_pivot_world_m: Vector3::new(0.0, body.hip_height_m, 0.0),
-        gravity_world_m_s2: model.gravity_m_s2,
-        held: Some(HeldMass {
-            segment: 4,
-            mass_kg: BALL_MASS_KG,
-            position_m: q.transpose() * Vector3::new(BALL_RADIUS_M, -1.3 * hand.length_m, 0.0),
-            inertia_kg_m2: Matrix3::identity()
-                * (0.4 * BALL_MASS_KG * BALL_RADIUS_M * BALL_RADIUS_M),
-        }),
-        root: RootMount::Free,
-    }
-}
 
 /// The node's true calibration, offsets moved by the turn-on bias (what a calibration
 /// session at power-on measures).
@@ -154,14 +56,7 @@ fn full_model_pitch(session: &Session) -> Case {
     let mut corrections = Vec::new();
     for &seg in &Segment::ALL {
         let node = session.node(node_of(seg)).expect("node");
-        let log = session.log(node, 0.0, session.duration_s);
-        let (records, _) = decode_all(&log.image[..]).expect("decodes");
-        let stream: CalibStream = assemble_node_stream(
-            &records,
-            &true_calibration(node),
-            &StreamSettings::default(),
-        )
-        .expect("stream");
+        let stream: CalibStream = stream_with(session, node, &true_calibration(node));
         let times: Vec<f64> = stream
             .samples
             .iter()
@@ -202,10 +97,6 @@ fn full_model_pitch(session: &Session) -> Case {
         },
         truth,
     }
-}
-
-fn v3(a: [f64; 3]) -> Vector3<f64> {
-    Vector3::new(a[0], a[1], a[2])
 }
 
 /// Per arm joint (shoulder, elbow, wrist): force and moment RMS error in % of the true
@@ -327,25 +218,13 @@ fn all_modes(skeleton: &Skeleton, case: &Case) -> Vec<(&'static str, Figures)> {
     out
 }
 
-fn session(errors: SensorErrors, seed: u64) -> Session {
-    Scenario {
-        gestures: vec![GestureKind::Pitch],
-        errors,
-        seed,
-        lead_in_s: 1.5,
-        rest_s: 1.5,
-        ..Scenario::default()
-    }
-    .build()
-}
-
 #[test]
 fn full_sensor_model_pitch_every_mode() {
     let errors = SensorErrors {
         misplacement: false,
         ..SensorErrors::all()
     };
-    let s = session(errors, 7);
+    let s = session(GestureKind::Pitch, errors, 7);
     let case = full_model_pitch(&s);
     let skeleton = skeleton_of(&s, true);
     let results = all_modes(&skeleton, &case);
@@ -392,7 +271,7 @@ fn full_sensor_model_pitch_every_mode() {
 fn misplaced_upper_arm_node_before_and_after_alignment() {
     // Every error on, and the upper-arm node turned by the thesis' worst 60° about the
     // humerus (the other nodes keep the simulator's ±10° misplacements).
-    let mut s = session(SensorErrors::all(), 7);
+    let mut s = session(GestureKind::Pitch, SensorErrors::all(), 7);
     for node in &mut s.nodes {
         if node.node == NodeId::UpperArm {
             node.placement.node_to_segment =
@@ -448,7 +327,7 @@ fn the_hand_carries_the_ball_until_the_release_it_finds() {
         misplacement: false,
         ..SensorErrors::all()
     };
-    let s = session(errors, 7);
+    let s = session(GestureKind::Pitch, errors, 7);
     let mut case = full_model_pitch(&s);
     case.input.release_sample = None;
     let mut skeleton = skeleton_of(&s, true);

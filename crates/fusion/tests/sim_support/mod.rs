@@ -1,16 +1,33 @@
 //! What the end-to-end orientation and framing tests share: the simulator's exact
 //! node signals, its full sensor model through logs, decoder and calibration (with
-//! the node's true calibration), and the true gesture boundaries.
+//! the node's true calibration), and the true gesture boundaries; [`skeleton`] the
+//! simulated athlete's skeleton for the kinetics tests.
+
+pub mod skeleton;
 
 use inkine_calib::{NodeCalibration, NodeStream, StreamSettings, assemble_node_stream};
 use inkine_fusion::frames::{Orientation, world};
 use inkine_protocol::decode_all;
-use inkine_sim::scenario::Session;
-use inkine_sim::sensor::NodeSensor;
+use inkine_sim::gesture::GestureKind;
+use inkine_sim::scenario::{Scenario, Session};
+use inkine_sim::sensor::{NodeSensor, SensorErrors};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The stream and grid step, s.
 pub const DT: f64 = 0.001;
+
+/// A session of one gesture with 1.5 s of rest before and after it.
+pub fn session(kind: GestureKind, errors: SensorErrors, seed: u64) -> Session {
+    Scenario {
+        gestures: vec![kind],
+        errors,
+        seed,
+        lead_in_s: 1.5,
+        rest_s: 1.5,
+        ..Scenario::default()
+    }
+    .build()
+}
 
 pub fn to_orientation(r: &nalgebra::Rotation3<f64>) -> Orientation {
     UnitQuaternion::from_rotation_matrix(r)
@@ -52,15 +69,17 @@ pub fn true_calibration(node: &NodeSensor) -> NodeCalibration {
     cal
 }
 
+/// The node's stream over the whole session: its SD log, decoded, through calibration
+/// with its true calibration ([`true_calibration`]).
 pub fn stream_of(s: &Session, node: &NodeSensor) -> NodeStream {
+    stream_with(s, node, &true_calibration(node))
+}
+
+/// [`stream_of`] with the calibration `cal`.
+pub fn stream_with(s: &Session, node: &NodeSensor, cal: &NodeCalibration) -> NodeStream {
     let log = s.log(node, 0.0, s.duration_s);
     let (records, _) = decode_all(&log.image[..]).expect("decode");
-    assemble_node_stream(
-        &records,
-        &true_calibration(node),
-        &StreamSettings::default(),
-    )
-    .expect("stream")
+    assemble_node_stream(&records, cal, &StreamSettings::default()).expect("stream")
 }
 
 pub fn truth_of(node: &NodeSensor, stream: &NodeStream) -> Vec<Orientation> {
