@@ -6,7 +6,8 @@
 //!     --toggle-collect='decode_profile::run' target/release/examples/decode_profile columns 16
 //! ```
 //!
-//! Arguments: `columns`, `summed` (columns, every field read back),
+//! Arguments: `columns`, `bufread` (columns straight out of the image,
+//! `LogDecoder::from_buf_read`), `summed` (columns, every field read back),
 //! `records` or `read` (only the reads the decoder makes: its floor), the image size in MiB (default 16) and
 //! how many times to decode it (default 1). Prints the bytes decoded, so
 //! instructions per byte is a division; on a loaded machine, the process's
@@ -24,6 +25,7 @@ fn run(mode: &str, image: &[u8]) -> u64 {
         "records" => support::decode_records(image),
         "summed" => support::decode_columns_summed(image),
         "read" => support::read_only(image),
+        "bufread" => support::decode_columns_bufread(image),
         _ => support::decode_columns(image),
     }
 }

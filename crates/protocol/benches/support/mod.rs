@@ -113,6 +113,18 @@ pub fn decode_columns(image: &[u8]) -> u64 {
     records
 }
 
+/// The fast path straight out of the image's own bytes
+/// ([`LogDecoder::from_buf_read`]): no copy into a read buffer.
+pub fn decode_columns_bufread(image: &[u8]) -> u64 {
+    let mut dec = LogDecoder::from_buf_read(image);
+    let mut records = 0u64;
+    while let Some(block) = dec.next_columns().expect("in-memory read") {
+        let columns = black_box(block.columns());
+        records += columns.len() as u64;
+    }
+    records
+}
+
 /// The fast path with a consumer that reads every field back.
 pub fn decode_columns_summed(image: &[u8]) -> u64 {
     let mut dec = LogDecoder::new(image);
