@@ -24,11 +24,12 @@ use inkine_fusion::skeleton::{
     Anthropometrics, BodyTable, Handedness, JointKind, SegmentKind, Skeleton,
 };
 use inkine_fusion::stats::{
-    SegmentPeaks, Summary, pitch_metrics, segment_peaks, session_segment_metadata,
+    LAB_LOW_PASS_HZ, SegmentPeaks, Summary, pitch_metrics, pitch_metrics_low_passed, segment_peaks,
+    session_segment_metadata,
 };
 use inkine_store::{
-    CalibTable, Gesture, GestureId, GestureStats, JointSample, Peak, PitchStats, SegmentPeakRow,
-    SessionId, SessionPitchSummary, Spread, Store, physics::SessionSegmentSummary,
+    CalibTable, Gesture, GestureId, GestureStats, JointSample, LowPassedPeaks, Peak, PitchStats,
+    SegmentPeakRow, SessionId, SessionPitchSummary, Spread, Store, physics::SessionSegmentSummary,
 };
 use rayon::prelude::*;
 use serde::Serialize;
@@ -345,6 +346,21 @@ fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fused> {
         peak_distraction_n: peak(metrics.peak_shoulder_distraction_n),
         release_index: release as u32,
         release_base_s: p.grid_base_s[release],
+        low_passed: pitch_metrics_low_passed(
+            &p.skeleton,
+            &out,
+            &angles,
+            Some(metrics.ball_release_index),
+            LAB_LOW_PASS_HZ,
+        )
+        .map(|m| LowPassedPeaks {
+            cutoff_hz: LAB_LOW_PASS_HZ,
+            max_external_rotation_rad: peak(m.max_external_rotation_rad),
+            peak_ir_velocity_rad_s: peak(m.peak_internal_rotation_velocity_rad_s),
+            peak_elbow_varus_n_m: peak(m.peak_elbow_varus_n_m),
+            peak_shoulder_ir_n_m: peak(m.peak_shoulder_internal_rotation_n_m),
+            peak_distraction_n: peak(m.peak_shoulder_distraction_n),
+        }),
     };
     let peaks = segment_peaks(&p.skeleton, &p.input, &out)
         .iter()

@@ -81,9 +81,63 @@ pub fn print(stats: &[SessionStats]) {
             v
         })
         .collect();
+        println!("peaks of the 1 kHz series as fused:");
         table(&["", "mean", "sd", "min", "max"], &rows);
+        print_low_passed(&s.gestures);
         print_segments(&s.segments);
     }
+}
+
+/// The session's peaks after a motion lab's low-pass: the figures to compare
+/// with published envelopes (which are peaks of filtered series), computed
+/// from each gesture's stored low-passed peaks.
+fn print_low_passed(gestures: &[GestureStats]) {
+    let lp: Vec<_> = gestures.iter().filter_map(|g| g.stats.low_passed).collect();
+    let Some(first) = lp.first() else { return };
+    let deg = 1f64.to_degrees();
+    let cell = |f: fn(&inkine_store::LowPassedPeaks) -> f64, k: f64, digits: usize| {
+        match inkine_fusion::stats::Summary::of(lp.iter().map(f)) {
+            Some(x) => [x.mean, x.sd, x.min, x.max]
+                .iter()
+                .map(|v| format!("{:.digits$}", v * k))
+                .collect(),
+            None => vec!["-".to_string(); 4],
+        }
+    };
+    let rows: Vec<Vec<String>> = [
+        (
+            "max ER, deg",
+            cell(|l| l.max_external_rotation_rad.value, deg, 1),
+        ),
+        (
+            "peak IR velocity, deg/s",
+            cell(|l| l.peak_ir_velocity_rad_s.value, deg, 0),
+        ),
+        (
+            "elbow varus, N·m",
+            cell(|l| l.peak_elbow_varus_n_m.value, 1.0, 1),
+        ),
+        (
+            "shoulder IR, N·m",
+            cell(|l| l.peak_shoulder_ir_n_m.value, 1.0, 1),
+        ),
+        (
+            "distraction, N",
+            cell(|l| l.peak_distraction_n.value, 1.0, 0),
+        ),
+    ]
+    .into_iter()
+    .map(|(name, mut v)| {
+        v.insert(0, name.to_string());
+        v
+    })
+    .collect();
+    println!();
+    println!(
+        "low-passed at {} Hz as motion labs report them (compare these with published values):",
+        first.cutoff_hz
+    );
+    table(&["", "mean", "sd", "min", "max"], &rows);
 }
 
 /// The per-segment peaks of a session: mean ± sd (min..max) of each

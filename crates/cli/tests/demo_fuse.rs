@@ -169,11 +169,17 @@ fn demo_fuses_plausible_pitches_and_fuse_is_idempotent() {
         ];
         let peak = |v: &[f64]| v.iter().copied().fold(f64::MIN, f64::max);
         let lab = |v: &[f64], dt_s: f64| Butterworth::lowpass(2, 20.0, 1.0 / dt_s).filtfilt(v);
-        for (((name, t), o), st) in ["shoulder IR", "distraction", "elbow varus"]
+        let keys = [
+            "peak_shoulder_ir_n_m",
+            "peak_distraction_n",
+            "peak_elbow_varus_n_m",
+        ];
+        for ((((name, t), o), st), key) in ["shoulder IR", "distraction", "elbow varus"]
             .iter()
             .zip(&truth)
             .zip(&fused)
             .zip(stored)
+            .zip(keys)
         {
             // the series rebuilt from the stored rows peak where the stats say
             let raw = peak(o);
@@ -192,7 +198,26 @@ fn demo_fuses_plausible_pitches_and_fuse_is_idempotent() {
                 err_pct < 15.0,
                 "pitch {i}: {name} at 20 Hz fused {o_lab}, truth {t_lab}"
             );
+            // and the low-passed peak `fuse` stored is that of the stored series
+            let st_lab = s["low_passed"][key]["value"].as_f64().unwrap();
+            assert!(
+                (st_lab - o_lab).abs() <= 0.01 * o_lab.abs(),
+                "pitch {i}: {name} low-passed peak stored {st_lab}, of the series {o_lab}"
+            );
         }
+        let lp = &s["low_passed"];
+        assert_eq!(lp["cutoff_hz"].as_f64(), Some(20.0));
+        // the truth's 20 Hz IR velocity is 4600-4800°/s, its max ER 165-176°
+        let lp_ir_deg_s = lp["peak_ir_velocity_rad_s"]["value"]
+            .as_f64()
+            .unwrap()
+            .to_degrees();
+        assert!((3500.0..6000.0).contains(&lp_ir_deg_s), "{lp_ir_deg_s}°/s");
+        let lp_er_deg = lp["max_external_rotation_rad"]["value"]
+            .as_f64()
+            .unwrap()
+            .to_degrees();
+        assert!((150.0..190.0).contains(&lp_er_deg), "{lp_er_deg}°");
     }
     let summary = &stats[0]["summary"];
     assert_eq!(summary["gestures"].as_u64(), Some(pitches as u64));

@@ -35,8 +35,8 @@ pub use framing::FramingParams;
 pub use import::{ImportOutcome, ImportSummary, PreparedLog, prepare_log, prepare_log_bytes};
 pub use model::*;
 pub use physics::{
-    GestureStats, JointSample, JointSeries, Peak, PitchStats, SegmentPeakRow, SessionPitchSummary,
-    Spread,
+    GestureStats, JointSample, JointSeries, LowPassedPeaks, Peak, PitchStats, SegmentPeakRow,
+    SessionPitchSummary, Spread,
 };
 pub use poses::{SegmentPose, SegmentPoseSeries};
 pub use samples::ImuRange;

@@ -66,6 +66,28 @@ pub struct PitchStats {
     pub release_index: u32,
     /// Ball release: base-station time, s.
     pub release_base_s: f64,
+    /// The same peaks after a motion lab's low-pass, if computed.
+    #[serde(default)]
+    pub low_passed: Option<LowPassedPeaks>,
+}
+
+/// A pitch's peaks after the low-pass pitching labs apply to joint kinetics
+/// (2nd-order Butterworth, forward and backward), the figures published
+/// envelopes give; the 1 kHz peaks of [`PitchStats`] are sharper.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LowPassedPeaks {
+    /// The cut-off, Hz.
+    pub cutoff_hz: f64,
+    /// Maximum shoulder external rotation, rad.
+    pub max_external_rotation_rad: Peak,
+    /// Peak shoulder internal-rotation velocity, rad/s.
+    pub peak_ir_velocity_rad_s: Peak,
+    /// Peak elbow varus torque, N·m.
+    pub peak_elbow_varus_n_m: Peak,
+    /// Peak shoulder internal-rotation torque, N·m.
+    pub peak_shoulder_ir_n_m: Peak,
+    /// Peak shoulder distraction force, N.
+    pub peak_distraction_n: Peak,
 }
 
 /// One node's peaks in a gesture (`SWING_SEGMENT_METADATA`).
@@ -235,13 +257,19 @@ impl Store {
                 }),
             )?;
         }
+        let lp = stats.low_passed;
         tx.execute(
             "INSERT INTO SWING_METADATA (PLAYER_GESTURES_SEQ_ID, START_INDEX, END_INDEX,
                 FUSION_MODE, SAMPLES, MAX_EXT_ROTATION_RAD, MAX_EXT_ROTATION_INDEX,
                 PEAK_IR_VELOCITY_RAD_S, PEAK_IR_VELOCITY_INDEX, PEAK_ELBOW_VARUS_N_M,
                 PEAK_ELBOW_VARUS_INDEX, PEAK_SHOULDER_IR_N_M, PEAK_SHOULDER_IR_INDEX,
-                PEAK_DISTRACTION_N, PEAK_DISTRACTION_INDEX, RELEASE_INDEX, RELEASE_BASE_S)
-             VALUES (?1, 0, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)",
+                PEAK_DISTRACTION_N, PEAK_DISTRACTION_INDEX, RELEASE_INDEX, RELEASE_BASE_S,
+                LOW_PASS_HZ, MAX_EXT_ROTATION_LP_RAD, MAX_EXT_ROTATION_LP_INDEX,
+                PEAK_IR_VELOCITY_LP_RAD_S, PEAK_IR_VELOCITY_LP_INDEX, PEAK_ELBOW_VARUS_LP_N_M,
+                PEAK_ELBOW_VARUS_LP_INDEX, PEAK_SHOULDER_IR_LP_N_M, PEAK_SHOULDER_IR_LP_INDEX,
+                PEAK_DISTRACTION_LP_N, PEAK_DISTRACTION_LP_INDEX)
+             VALUES (?1, 0, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
+                ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27)",
             params![
                 gesture.0,
                 stats.samples.saturating_sub(1),
@@ -259,6 +287,17 @@ impl Store {
                 stats.peak_distraction_n.index,
                 stats.release_index,
                 stats.release_base_s,
+                lp.map(|l| l.cutoff_hz),
+                lp.map(|l| l.max_external_rotation_rad.value),
+                lp.map(|l| l.max_external_rotation_rad.index),
+                lp.map(|l| l.peak_ir_velocity_rad_s.value),
+                lp.map(|l| l.peak_ir_velocity_rad_s.index),
+                lp.map(|l| l.peak_elbow_varus_n_m.value),
+                lp.map(|l| l.peak_elbow_varus_n_m.index),
+                lp.map(|l| l.peak_shoulder_ir_n_m.value),
+                lp.map(|l| l.peak_shoulder_ir_n_m.index),
+                lp.map(|l| l.peak_distraction_n.value),
+                lp.map(|l| l.peak_distraction_n.index),
             ],
         )?;
         for p in peaks {
@@ -291,7 +330,12 @@ impl Store {
                 m.MAX_EXT_ROTATION_RAD, m.MAX_EXT_ROTATION_INDEX, m.PEAK_IR_VELOCITY_RAD_S,
                 m.PEAK_IR_VELOCITY_INDEX, m.PEAK_ELBOW_VARUS_N_M, m.PEAK_ELBOW_VARUS_INDEX,
                 m.PEAK_SHOULDER_IR_N_M, m.PEAK_SHOULDER_IR_INDEX, m.PEAK_DISTRACTION_N,
-                m.PEAK_DISTRACTION_INDEX, m.RELEASE_INDEX, m.RELEASE_BASE_S
+                m.PEAK_DISTRACTION_INDEX, m.RELEASE_INDEX, m.RELEASE_BASE_S, m.LOW_PASS_HZ,
+                m.MAX_EXT_ROTATION_LP_RAD, m.MAX_EXT_ROTATION_LP_INDEX,
+                m.PEAK_IR_VELOCITY_LP_RAD_S, m.PEAK_IR_VELOCITY_LP_INDEX,
+                m.PEAK_ELBOW_VARUS_LP_N_M, m.PEAK_ELBOW_VARUS_LP_INDEX,
+                m.PEAK_SHOULDER_IR_LP_N_M, m.PEAK_SHOULDER_IR_LP_INDEX,
+                m.PEAK_DISTRACTION_LP_N, m.PEAK_DISTRACTION_LP_INDEX
              FROM SWING_METADATA m JOIN PLAYER_GESTURES g USING (PLAYER_GESTURES_SEQ_ID)
              WHERE g.PLAYER_SESSIONS_SEQ_ID = ?1 AND m.FUSION_MODE IS NOT NULL
              ORDER BY g.GESTURE_NUMBER",
@@ -316,6 +360,17 @@ impl Store {
                     peak_distraction_n: peak(12)?,
                     release_index: r.get(14)?,
                     release_base_s: r.get(15)?,
+                    low_passed: match r.get::<_, Option<f64>>(16)? {
+                        Some(cutoff_hz) => Some(LowPassedPeaks {
+                            cutoff_hz,
+                            max_external_rotation_rad: peak(17)?,
+                            peak_ir_velocity_rad_s: peak(19)?,
+                            peak_elbow_varus_n_m: peak(21)?,
+                            peak_shoulder_ir_n_m: peak(23)?,
+                            peak_distraction_n: peak(25)?,
+                        }),
+                        None => None,
+                    },
                 },
             })
         })?;
@@ -605,6 +660,17 @@ mod tests {
             peak_distraction_n: p(1000.0),
             release_index: 7,
             release_base_s: 1.25,
+            low_passed: Some(LowPassedPeaks {
+                cutoff_hz: 20.0,
+                max_external_rotation_rad: p(2.8),
+                peak_ir_velocity_rad_s: p(80.0),
+                peak_elbow_varus_n_m: Peak {
+                    value: 50.0,
+                    index: 4,
+                },
+                peak_shoulder_ir_n_m: p(ir_n_m / 2.0),
+                peak_distraction_n: p(900.0),
+            }),
         }
     }
 
@@ -648,6 +714,14 @@ mod tests {
         let back = s.pitch_stats(session).unwrap();
         assert_eq!(back.len(), 1);
         assert_eq!(back[0].stats, stats(70.0));
+        // without the low-passed peaks, none come back
+        let raw_only = PitchStats {
+            low_passed: None,
+            ..stats(80.0)
+        };
+        s.replace_physics(g, &joints, &raw_only, &peaks).unwrap();
+        assert_eq!(s.pitch_stats(session).unwrap()[0].stats, raw_only);
+        s.replace_physics(g, &joints, &stats(70.0), &peaks).unwrap();
         let count = |t: &str| {
             s.table_counts()
                 .unwrap()

@@ -23,6 +23,7 @@ pub use summary::Summary;
 use nalgebra::Vector3;
 
 use crate::angles::{JointAngles, wrap_pi};
+use crate::kinetics::input::zero_phase_lowpass;
 use crate::kinetics::{FusionOutput, GestureInput};
 use crate::skeleton::{JointKind, SegmentKind, Skeleton};
 
@@ -211,12 +212,57 @@ pub fn swing_metadata(
 }
 
 /// The pitching metrics of a fused pitch, with its joint angles (from
-/// [`crate::angles::angle_series`]). `None` without the arm joints.
+/// [`crate::angles::angle_series`]). `None` without the arm joints. These are
+/// the peaks of the 1 kHz series as fused; [`pitch_metrics_low_passed`] gives
+/// the ones a motion lab reports.
 pub fn pitch_metrics(
     skeleton: &Skeleton,
     out: &FusionOutput,
     angles: &[JointAngles],
     release_index: Option<usize>,
+) -> Option<PitchMetrics> {
+    metrics(skeleton, out, angles, release_index, None)
+}
+
+/// The cut-off of [`pitch_metrics_low_passed`] the CLI reports: the 20 Hz
+/// at which pitching labs low-pass joint kinetics (a 2nd-order Butterworth run
+/// forward and backward, their zero-lag 4th order), which is what the published
+/// envelopes (e.g. 111 ± 20 N·m of elbow varus) are peaks of.
+pub const LAB_LOW_PASS_HZ: f64 = 20.0;
+
+/// [`pitch_metrics`] of the same series low-passed at `cutoff_hz` (2nd-order
+/// Butterworth, forward and backward): each metric's scalar series (the
+/// external-rotation angle, its rate, the varus and internal-rotation moments,
+/// the distraction force) is filtered before its peak is taken. At 1 kHz the
+/// raw peaks of the short arm-acceleration phase are about twice a lab's
+/// filtered ones for the moments, 1.6 times for the IR velocity; comparing a
+/// pitcher with the literature needs these. The release instant is the same.
+pub fn pitch_metrics_low_passed(
+    skeleton: &Skeleton,
+    out: &FusionOutput,
+    angles: &[JointAngles],
+    release_index: Option<usize>,
+    cutoff_hz: f64,
+) -> Option<PitchMetrics> {
+    metrics(skeleton, out, angles, release_index, Some(cutoff_hz))
+}
+
+/// A scalar series through [`zero_phase_lowpass`].
+fn low_pass(v: Vec<f64>, dt_s: f64, cutoff_hz: Option<f64>) -> Vec<f64> {
+    let Some(fc) = cutoff_hz else { return v };
+    let as_vectors: Vec<Vector3<f64>> = v.iter().map(|&x| Vector3::new(x, 0.0, 0.0)).collect();
+    zero_phase_lowpass(&as_vectors, dt_s, fc)
+        .iter()
+        .map(|x| x.x)
+        .collect()
+}
+
+fn metrics(
+    skeleton: &Skeleton,
+    out: &FusionOutput,
+    angles: &[JointAngles],
+    release_index: Option<usize>,
+    cutoff_hz: Option<f64>,
 ) -> Option<PitchMetrics> {
     let n = out.len().min(angles.len());
     if n < 3 {
@@ -228,6 +274,7 @@ pub fn pitch_metrics(
     let sh = out.joint(JointKind::Shoulder)?;
     let el = out.joint(JointKind::Elbow)?;
     let dt = out.sample_period_s;
+    let lp = |v: Vec<f64>| low_pass(v, dt, cutoff_hz);
     let er: Vec<f64> = angles
         .iter()
         .take(n)
@@ -251,20 +298,34 @@ pub fn pitch_metrics(
             f64::NEG_INFINITY
         }
     };
-    let ir_velocity = (0..n).map(|k| {
-        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-        mask(k, -wrap_pi(er[b] - er[a]) / ((b - a) as f64 * dt))
-    });
+    let ir_velocity = lp((0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+            -wrap_pi(er[b] - er[a]) / ((b - a) as f64 * dt)
+        })
+        .collect());
+    let er = match cutoff_hz {
+        // filtered on one branch: the series from `angle_series` is unwrapped
+        Some(_) => lp(er),
+        None => er,
+    };
     let y_h = |k: usize| out.segments[ua].orientation[k] * Vector3::y();
     let z_f = |k: usize| out.segments[fa].orientation[k] * Vector3::z();
+    let varus = lp((0..n)
+        .map(|k| el.moment_world_n_m[k].dot(&z_f(k)))
+        .collect());
+    let internal_rotation = lp((0..n)
+        .map(|k| sh.moment_world_n_m[k].dot(&y_h(k)))
+        .collect());
+    let distraction = lp((0..n).map(|k| sh.force_world_n[k].dot(&y_h(k))).collect());
     Some(PitchMetrics {
         max_external_rotation_rad: argmax(er.iter().enumerate().map(|(k, &v)| mask(k, v))),
-        peak_internal_rotation_velocity_rad_s: argmax(ir_velocity),
-        peak_elbow_varus_n_m: argmax((0..n).map(|k| el.moment_world_n_m[k].dot(&z_f(k)))),
-        peak_shoulder_internal_rotation_n_m: argmax(
-            (0..n).map(|k| sh.moment_world_n_m[k].dot(&y_h(k))),
+        peak_internal_rotation_velocity_rad_s: argmax(
+            ir_velocity.iter().enumerate().map(|(k, &v)| mask(k, v)),
         ),
-        peak_shoulder_distraction_n: argmax((0..n).map(|k| sh.force_world_n[k].dot(&y_h(k)))),
+        peak_elbow_varus_n_m: argmax(varus.into_iter()),
+        peak_shoulder_internal_rotation_n_m: argmax(internal_rotation.into_iter()),
+        peak_shoulder_distraction_n: argmax(distraction.into_iter()),
         ball_release_index: release_index
             .unwrap_or_else(|| argmax((0..n).map(|k| speed(out, skeleton, hand, k))).1),
     })
@@ -483,6 +544,53 @@ mod tests {
         }
         let m = pitch_metrics(&skeleton, &out, &wrapped, None).unwrap();
         assert!((m.peak_internal_rotation_velocity_rad_s.0 - rate).abs() < 1e-3 * rate);
+    }
+
+    #[test]
+    fn low_passed_metrics_damp_a_brief_peak_and_keep_a_slow_one() {
+        // 1.2 s of a steady 2.6 rad/s internal rotation
+        let (skeleton, mut out) = internal_rotation_through_the_wrap(2.6);
+        let angles =
+            crate::angles::angle_series(&skeleton, &out, crate::skeleton::Handedness::Right);
+        let n = out.len();
+        let fa = skeleton.index_of(SegmentKind::Forearm).unwrap();
+        let el = out
+            .joints
+            .iter()
+            .position(|j| j.kind == Some(JointKind::Elbow))
+            .unwrap();
+        let varus_pulse = |out: &mut FusionOutput, width_s: f64| {
+            for k in 0..n {
+                let t = (k as f64 - (n / 2) as f64) * 1e-3;
+                let z_f = out.segments[fa].orientation[k] * Vector3::z();
+                out.joints[el].moment_world_n_m[k] = z_f * 200.0 * (-(t / width_s).powi(2)).exp();
+            }
+        };
+        // a 5 ms pulse (the arm-acceleration phase's sharpest): a lab sees much less
+        varus_pulse(&mut out, 0.005);
+        let raw = pitch_metrics(&skeleton, &out, &angles, None).unwrap();
+        let lab =
+            pitch_metrics_low_passed(&skeleton, &out, &angles, None, LAB_LOW_PASS_HZ).unwrap();
+        assert!((raw.peak_elbow_varus_n_m.0 - 200.0).abs() < 1e-9);
+        let ratio = lab.peak_elbow_varus_n_m.0 / raw.peak_elbow_varus_n_m.0;
+        assert!((0.2..0.7).contains(&ratio), "5 ms pulse kept {ratio:.2}");
+        // at its time: the filter has no lag
+        assert!(
+            lab.peak_elbow_varus_n_m
+                .1
+                .abs_diff(raw.peak_elbow_varus_n_m.1)
+                <= 1
+        );
+        // a 100 ms bump passes
+        varus_pulse(&mut out, 0.1);
+        let lab =
+            pitch_metrics_low_passed(&skeleton, &out, &angles, None, LAB_LOW_PASS_HZ).unwrap();
+        assert!((lab.peak_elbow_varus_n_m.0 / 200.0 - 1.0).abs() < 0.01);
+        // a steady IR rate stays what it is, and so does where ER starts
+        let rate = lab.peak_internal_rotation_velocity_rad_s.0;
+        assert!((rate - 2.6).abs() < 1e-3 * 2.6, "{rate}");
+        assert!((lab.max_external_rotation_rad.0.to_degrees() - 30.0).abs() < 0.5);
+        assert_eq!(lab.ball_release_index, raw.ball_release_index);
     }
 
     /// An input whose node `i` reads a specific force peaking at (10 + i)·g at sample
