@@ -86,21 +86,6 @@ impl Default for ImuColumns {
 }
 
 impl ImuColumns {
-    /// Records held.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    /// Whether there are none.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
-    /// Unwrapped node time of each record, ms.
-    pub fn time_ms(&self) -> &[u64] {
-        &self.time_ms[..self.len]
-    }
-
     /// Gyroscope pitch, roll and yaw channels, raw counts.
     pub fn gyro(&self) -> [&[u16]; 3] {
         self.gyro.each_ref().map(|c| &c[..self.len])
@@ -109,11 +94,6 @@ impl ImuColumns {
     /// Accelerometer x, y and z channels, raw counts.
     pub fn acc(&self) -> [&[u16]; 3] {
         self.acc.each_ref().map(|c| &c[..self.len])
-    }
-
-    /// Each record's index in its block.
-    pub fn slot(&self) -> &[u8] {
-        &self.slot[..self.len]
     }
 
     /// Record `i` as a record value (its 16-bit timestamp is the low bits
@@ -209,21 +189,6 @@ impl Default for CompassColumns {
 }
 
 impl CompassColumns {
-    /// Records held.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    /// Whether there are none.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
-    /// Unwrapped node time of each record, ms.
-    pub fn time_ms(&self) -> &[u64] {
-        &self.time_ms[..self.len]
-    }
-
     /// Heading, tenths of a degree.
     pub fn heading_decideg(&self) -> &[u16] {
         &self.heading_decideg[..self.len]
@@ -237,11 +202,6 @@ impl CompassColumns {
     /// Roll, tenths of a degree.
     pub fn roll_decideg(&self) -> &[i16] {
         &self.roll_decideg[..self.len]
-    }
-
-    /// Each record's index in its block.
-    pub fn slot(&self) -> &[u8] {
-        &self.slot[..self.len]
     }
 
     /// Record `i` as a record value, if `i < len`.
@@ -288,21 +248,6 @@ impl Default for MetaColumns {
 }
 
 impl MetaColumns {
-    /// Records held.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    /// Whether there are none.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
-    /// Unwrapped node time of each record, ms.
-    pub fn time_ms(&self) -> &[u64] {
-        &self.time_ms[..self.len]
-    }
-
     /// Each record's 6-bit meta kind code ([`Meta::kind_code`]).
     pub fn kind(&self) -> &[u8] {
         &self.kind[..self.len]
@@ -311,11 +256,6 @@ impl MetaColumns {
     /// Each record's 48-bit payload, right-aligned.
     pub fn payload(&self) -> &[u64] {
         &self.payload[..self.len]
-    }
-
-    /// Each record's index in its block.
-    pub fn slot(&self) -> &[u8] {
-        &self.slot[..self.len]
     }
 
     /// Record `i` as a record value, if `i < len`.
@@ -340,6 +280,36 @@ impl MetaColumns {
         Meta::lost_in(kind, payload)
     }
 }
+
+/// The accessors every column set shares: its length and its time and
+/// slot columns (each set has `len`, `time_ms` and `slot` fields).
+macro_rules! shared_accessors {
+    ($($set:ty),*) => {$(
+        impl $set {
+            /// Records held.
+            pub fn len(&self) -> usize {
+                self.len
+            }
+
+            /// Whether there are none.
+            pub fn is_empty(&self) -> bool {
+                self.len == 0
+            }
+
+            /// Unwrapped node time of each record, ms.
+            pub fn time_ms(&self) -> &[u64] {
+                &self.time_ms[..self.len]
+            }
+
+            /// Each record's index in its block.
+            pub fn slot(&self) -> &[u8] {
+                &self.slot[..self.len]
+            }
+        }
+    )*};
+}
+
+shared_accessors!(ImuColumns, CompassColumns, MetaColumns);
 
 /// Maps a record's 16-bit timestamp to absolute node time near its block's
 /// anchor, exactly as [`crate::unwrap_near`] does with 16 bits. Chosen once
