@@ -416,8 +416,9 @@ impl<B: BufRead> LogDecoder<BufSource<B>> {
     /// no copy for `&[u8]` or a `Cursor<Vec<u8>>`, and only the kernel's
     /// for a `BufReader<File>` (give it a large capacity, e.g. 256 KiB).
     /// The same blocks, records, times and account as [`LogDecoder::new`];
-    /// only [`LogAccount::bytes_read`] differs before the end, counting the
-    /// bytes decoded rather than read ahead.
+    /// only [`LogAccount::bytes_read`] differs before the end: it counts the
+    /// bytes consumed from the reader (less than a block past the decoder),
+    /// not whole 64 KiB chunks read ahead.
     pub fn from_buf_read(reader: B) -> Self {
         Self::with_source(BufSource::new(reader))
     }

@@ -240,6 +240,28 @@ fn blocks_straddling_every_slice_decode_exactly() {
 }
 
 #[test]
+fn bytes_read_stays_within_a_block_of_the_decoder() {
+    let (image, _) = clean_image(20);
+    for lens in [100usize, 700, image.len()] {
+        let mut dec = LogDecoder::from_buf_read(Pieces::new(&image, &[lens]));
+        let mut blocks = 0;
+        while let Some(end) = dec
+            .next_columns()
+            .expect("in-memory reads do not fail")
+            .map(|b| b.offset() + BLOCK_LEN as u64)
+        {
+            let read = dec.account().bytes_read;
+            assert!(
+                (end..end + BLOCK_LEN as u64).contains(&read),
+                "{read} for a block ending at {end}, pieces of {lens}"
+            );
+            blocks += 1;
+        }
+        assert_eq!(blocks, 20);
+    }
+}
+
+#[test]
 fn a_magic_split_at_any_byte_still_resynchronises() {
     // garbage, then two blocks: the scan for the first magic crosses a
     // slice boundary at every position from 1 to 600 bytes in
