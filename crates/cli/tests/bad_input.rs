@@ -20,55 +20,19 @@ fn missing_files_and_unknown_ids_change_nothing() {
     // a missing file, alone or beside a good new one, to import or inspect
     let missing = dir.path().join("nope.img");
     let missing = missing.to_str().unwrap();
-    refused(
-        &db,
-        &["import", "--session", &session, missing],
-        &["nope.img"],
-    );
     let other = write_card(dir.path(), "forearm.img", &session_recording(2, 2), &[]);
-    refused(
-        &db,
-        &[
-            "import",
-            "--session",
-            &session,
-            other.to_str().unwrap(),
-            missing,
-        ],
-        &["nope.img"],
-    );
-    refused(&db, &["log", "inspect", missing], &["nope.img"]);
+    refused_card(&db, &session, missing, &other, &["nope.img"], &["nope.img"]);
 
     // unknown player, session, gesture, node
     refused(
         &db,
-        &[
-            "session",
-            "add",
-            "--player",
-            "99",
-            "--date",
-            "2026-12-14",
-            "--name",
-            "x",
-        ],
+        &session_add("99", "2026-12-14", "x", &[]),
         &["no player with id 99"],
     );
     refused(&db, &["player", "show", "7"], &["no player with id 7"]);
     refused(
         &db,
-        &[
-            "session",
-            "add",
-            "--player",
-            "1",
-            "--date",
-            "2026-12-14",
-            "--name",
-            "x",
-            "--chest-node",
-            "9",
-        ],
+        &session_add("1", "2026-12-14", "x", &["--chest-node", "9"]),
         &["no node with id 9"],
     );
     for args in [
@@ -123,6 +87,21 @@ fn impossible_bodies_and_placements_change_nothing() {
         args.extend_from_slice(extra);
         args.into_iter().map(String::from).collect::<Vec<_>>()
     };
+    // a 1.8 m, 80 kg player with these forearm and upper-arm lengths, m
+    let limbs = |forearm_m: &str, upper_arm_m: &str| {
+        player(&[
+            "--height-m",
+            "1.8",
+            "--mass-kg",
+            "80",
+            "--forearm-m",
+            forearm_m,
+            "--upper-arm-m",
+            upper_arm_m,
+            "--sternum-shoulder-m",
+            "0.2",
+        ])
+    };
     for (args, what) in [
         (
             player(&["--height-m", "3.4", "--mass-kg", "90"]),
@@ -133,51 +112,15 @@ fn impossible_bodies_and_placements_change_nothing() {
             player(&["--height-m", "NaN", "--mass-kg", "80"]),
             "height_m",
         ),
+        (limbs("0.9", "0.3"), "forearm_length_m"),
+        (limbs("0.27", "0.01"), "upper_arm_length_m"),
         (
-            player(&[
-                "--height-m",
-                "1.8",
-                "--mass-kg",
-                "80",
-                "--forearm-m",
-                "0.9",
-                "--upper-arm-m",
-                "0.3",
-                "--sternum-shoulder-m",
-                "0.2",
-            ]),
-            "forearm_length_m",
-        ),
-        (
-            player(&[
-                "--height-m",
-                "1.8",
-                "--mass-kg",
-                "80",
-                "--forearm-m",
-                "0.27",
-                "--upper-arm-m",
-                "0.01",
-                "--sternum-shoulder-m",
-                "0.2",
-            ]),
-            "upper_arm_length_m",
-        ),
-        (
-            vec![
-                "session",
-                "add",
-                "--player",
+            session_add(
                 "1",
-                "--date",
                 "2026-12-14",
-                "--name",
                 "x",
-                "--hand-node",
-                "1",
-                "--dist-wrist-m",
-                "7",
-            ]
+                &["--hand-node", "1", "--dist-wrist-m", "7"],
+            )
             .into_iter()
             .map(String::from)
             .collect(),
@@ -198,24 +141,15 @@ fn damaged_cards_keep_what_decodes_and_say_where() {
     // new card; inspecting it says the same
     let junk = junk_card(dir.path());
     let junk = junk.to_str().unwrap();
-    refused(
-        &db,
-        &["import", "--session", &session, junk],
-        &["junk.img", "not an inkine log"],
-    );
     let other = write_card(dir.path(), "other.img", &session_recording(2, 1), &[]);
-    refused(
+    refused_card(
         &db,
-        &[
-            "import",
-            "--session",
-            &session,
-            other.to_str().unwrap(),
-            junk,
-        ],
+        &session,
+        junk,
+        &other,
         &["junk.img", "not an inkine log"],
+        &["not an inkine log"],
     );
-    refused(&db, &["log", "inspect", junk], &["not an inkine log"]);
 
     // a card with two damaged blocks inside the gestures: the rest imports,
     // the damage is reported with its byte range

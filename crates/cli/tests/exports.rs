@@ -406,18 +406,10 @@ fn export_writes_by_extension_and_refuses_bad_requests_in_one_line() {
     let g = d.gesture.0.to_string();
     // the format from the extension
     let file = dir.path().join("again.mcap");
-    let out = inkine()
-        .args([
-            "--db",
-            db.to_str().unwrap(),
-            "export",
-            "--gesture",
-            &g,
-            "-o",
-        ])
-        .arg(&file)
-        .output()
-        .unwrap();
+    let out = run(
+        &db,
+        &["export", "--gesture", &g, "-o", file.to_str().unwrap()],
+    );
     assert!(
         out.status.success(),
         "{}",
@@ -427,27 +419,12 @@ fn export_writes_by_extension_and_refuses_bad_requests_in_one_line() {
     let (_, demo_messages) = read_validated(&d.out.join(format!("pitch-{}.mcap", d.number)));
     assert_eq!(again.len(), demo_messages.len());
     // .mot to standard output
-    let out = inkine()
-        .args([
-            "--db",
-            db.to_str().unwrap(),
-            "export",
-            "--gesture",
-            &g,
-            "--format",
-            "mot",
-        ])
-        .output()
-        .unwrap();
+    let out = run(&db, &["export", "--gesture", &g, "--format", "mot"]);
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("inDegrees=yes"));
 
     let bad = |args: &[&str], expect: &str| {
-        let out = inkine()
-            .args(["--db", db.to_str().unwrap(), "export"])
-            .args(args)
-            .output()
-            .unwrap();
+        let out = run(&db, &[&["export"][..], args].concat());
         assert!(!out.status.success(), "{args:?} succeeded");
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");

@@ -15,31 +15,17 @@ mod common;
 use common::*;
 use inkine_calib::{NodeCalibration, Sensor};
 use inkine_sim::scenario::Scenario;
-use inkine_sim::sensor::{NodeSensor, Sensor as SimSensor};
+use inkine_sim::sensor::NodeSensor;
+use inkine_simlink::Offsets;
 use std::path::Path;
 
-fn sim_sensor(s: Sensor) -> SimSensor {
-    match s {
-        Sensor::HighAcc => SimSensor::HighAcc,
-        Sensor::LowAcc => SimSensor::LowAcc,
-        Sensor::HighGyro => SimSensor::HighGyro,
-        Sensor::LowGyro => SimSensor::LowGyro,
-    }
-}
-
-/// (slope, offset) the rig should find on a channel.
+/// (slope, offset) the rig should find on a channel: simlink's truth with the
+/// offsets at power-on.
 fn truth(node: &NodeSensor, s: Sensor, axis: usize) -> (f64, f64) {
-    let ss = sim_sensor(s);
-    let c = node.calibration.channel(ss, axis);
-    let bias = if node.errors.bias {
-        node.bias_si[ss as usize][axis]
-    } else {
-        0.0
-    };
-    (
-        c.slope_counts_per_si,
-        c.offset_counts + c.slope_counts_per_si * bias,
-    )
+    let c = inkine_simlink::true_calibration(node, Offsets::AtPowerOn)
+        .sensor(s)
+        .axes[axis];
+    (c.slope_counts_per_si, c.offset_counts)
 }
 
 fn sheets(dir: &Path, node: u8) -> Vec<String> {
@@ -73,18 +59,7 @@ fn rig_recordings_give_the_true_calibration_and_the_pose_the_placement() {
     let tmp = tempfile::tempdir().unwrap();
     let sim = tmp.path().join("sim");
     let db = tmp.path().join("t.db");
-    let written = json(
-        &db,
-        &[
-            "sim",
-            "--out",
-            sim.to_str().unwrap(),
-            "--gestures",
-            "1",
-            "--no-truth",
-            "--json",
-        ],
-    );
+    let written = sim_one_pitch(&db, &sim, &[]);
     assert_eq!(written["rig_sheets"].as_array().unwrap().len(), 5);
     assert_eq!(written["alignment_images"].as_array().unwrap().len(), 5);
     let scenario: Scenario =
@@ -197,39 +172,22 @@ fn rig_recordings_give_the_true_calibration_and_the_pose_the_placement() {
 
     // The standing pose, in a session placing nodes 1, 2 and 3.
     ok(&db, &["node", "add", "2"]);
-    let player = ok(
-        &db,
-        &[
-            "player",
-            "add",
-            "--first",
-            "A",
-            "--last",
-            "B",
-            "--height-m",
-            "1.85",
-            "--mass-kg",
-            "90",
-        ],
-    );
+    let player = ok(&db, &player_add("A", "B", "1.85", "90", &[]));
     let sid = ok(
         &db,
-        &[
-            "session",
-            "add",
-            "--player",
+        &session_add(
             player.trim(),
-            "--date",
             "2026-12-14",
-            "--name",
             "p",
-            "--hand-node",
-            "1",
-            "--upper-arm-node",
-            "3",
-            "--forearm-node",
-            "2",
-        ],
+            &[
+                "--hand-node",
+                "1",
+                "--upper-arm-node",
+                "3",
+                "--forearm-node",
+                "2",
+            ],
+        ),
     );
     let sid = sid.trim();
     let pose = |n: u8| sim.join(format!("node{n}-align.img")).display().to_string();

@@ -324,72 +324,38 @@ fn bad_input_is_one_line_and_a_failure() {
     assert!(err.contains("999"), "{err}");
     let err = fails(&db, &["plot", "--gesture", "999", "-o", png]);
     assert!(err.contains("999"), "{err}");
+    // eval of gesture `g` against a truth file; plot of `g` with `extra` into `png`
+    let eval = |truth: &Path| {
+        fails(
+            &db,
+            &["eval", "--gesture", &g, "--truth", truth.to_str().unwrap()],
+        )
+    };
+    let plot_fails = |extra: &[&str]| {
+        fails(
+            &db,
+            &[&["plot", "--gesture", &g][..], extra, &["-o", png]].concat(),
+        )
+    };
     // missing truth file
     let missing = dir.path().join("truth-404.csv");
-    let err = fails(
-        &db,
-        &[
-            "eval",
-            "--gesture",
-            &g,
-            "--truth",
-            missing.to_str().unwrap(),
-        ],
-    );
+    let err = eval(&missing);
     assert!(err.contains("truth-404.csv"), "{err}");
     // the other pitch's truth
     let other = truth_file(f.gestures[1].1);
-    let err = fails(
-        &db,
-        &["eval", "--gesture", &g, "--truth", other.to_str().unwrap()],
-    );
+    let err = eval(&other);
     assert!(err.contains("not of gesture"), "{err}");
     // a file that is not a truth table
     let scenario = f.truth.join("scenario.json");
-    let err = fails(
-        &db,
-        &[
-            "eval",
-            "--gesture",
-            &g,
-            "--truth",
-            scenario.to_str().unwrap(),
-        ],
-    );
+    let err = eval(&scenario);
     assert!(err.contains("not a truth table"), "{err}");
     // a figure format we do not write, an unknown node and joint
     let pdf = dir.path().join("x.pdf");
     let err = fails(&db, &["plot", "--gesture", &g, "-o", pdf.to_str().unwrap()]);
     assert!(err.contains(".png or .svg"), "{err}");
-    let err = fails(
-        &db,
-        &[
-            "plot",
-            "--gesture",
-            &g,
-            "--what",
-            "raw",
-            "--node",
-            "9",
-            "-o",
-            png,
-        ],
-    );
+    let err = plot_fails(&["--what", "raw", "--node", "9"]);
     assert!(err.contains("node 9"), "{err}");
-    let err = fails(
-        &db,
-        &[
-            "plot",
-            "--gesture",
-            &g,
-            "--what",
-            "forces",
-            "--joint",
-            "knee",
-            "-o",
-            png,
-        ],
-    );
+    let err = plot_fails(&["--what", "forces", "--joint", "knee"]);
     assert!(err.contains("knee"), "{err}");
     assert!(!Path::new(png).exists());
 }

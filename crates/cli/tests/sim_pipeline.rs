@@ -12,34 +12,9 @@ fn simulated_cards_import_and_calibrate_to_gravity_at_rest() {
     let db = dir.path().join("sim.db");
     let cards = dir.path().join("cards");
     ok(&db, &["init"]);
-    let out = json(
-        &db,
-        &[
-            "sim",
-            "--out",
-            cards.to_str().unwrap(),
-            "--gestures",
-            "1",
-            "--no-truth",
-            "--json",
-        ],
-    );
+    let out = sim_one_pitch(&db, &cards, &[]);
     assert_eq!(out["cards"].as_array().unwrap().len(), 5);
-    ok(
-        &db,
-        &[
-            "player",
-            "add",
-            "--first",
-            "Sim",
-            "--last",
-            "Pitcher",
-            "--height-m",
-            "1.85",
-            "--mass-kg",
-            "90",
-        ],
-    );
+    ok(&db, &player_add("Sim", "Pitcher", "1.85", "90", &[]));
     for n in 1..=5 {
         let model = cards.join(format!("node{n}-calibration.json"));
         ok(
@@ -53,29 +28,7 @@ fn simulated_cards_import_and_calibrate_to_gravity_at_rest() {
             ],
         );
     }
-    let session = ok(
-        &db,
-        &[
-            "session",
-            "add",
-            "--player",
-            "1",
-            "--date",
-            "2026-12-14",
-            "--name",
-            "sim",
-            "--hand-node",
-            "1",
-            "--forearm-node",
-            "2",
-            "--upper-arm-node",
-            "3",
-            "--chest-node",
-            "4",
-            "--waist-node",
-            "5",
-        ],
-    );
+    let session = ok(&db, &session_add("1", "2026-12-14", "sim", &SIM_NODES));
     let session = session.trim();
     let images: Vec<String> = out["cards"]
         .as_array()

@@ -24,21 +24,7 @@ fn simulated_session_with_its_measured_placement_gives_arm_peaks_within_10_perce
     let tmp = tempfile::tempdir().unwrap();
     let sim = tmp.path().join("sim");
     let db = tmp.path().join("t.db");
-    let written = json(
-        &db,
-        &[
-            "sim",
-            "--out",
-            sim.to_str().unwrap(),
-            "--gestures",
-            "1",
-            "--no-truth",
-            "--no-rig",
-            "--seed",
-            "3",
-            "--json",
-        ],
-    );
+    let written = sim_one_pitch(&db, &sim, &["--no-rig", "--seed", "3"]);
     let flags: Vec<String> = written["session_add_flags"]
         .as_array()
         .expect("the measured placement's flags")
@@ -52,24 +38,20 @@ fn simulated_session_with_its_measured_placement_gives_arm_peaks_within_10_perce
     ok(&db, &["init"]);
     ok(
         &db,
-        &[
-            "player",
-            "add",
-            "--first",
+        &player_add(
             "Sim",
-            "--last",
             "Pitcher",
-            "--height-m",
             "1.85",
-            "--mass-kg",
             "90",
-            "--forearm-m",
-            "0.286",
-            "--upper-arm-m",
-            "0.300",
-            "--sternum-shoulder-m",
-            "0.185",
-        ],
+            &[
+                "--forearm-m",
+                "0.286",
+                "--upper-arm-m",
+                "0.300",
+                "--sternum-shoulder-m",
+                "0.185",
+            ],
+        ),
     );
     for f in written["calibration_files"].as_array().unwrap() {
         let file = f.as_str().unwrap();
@@ -82,18 +64,8 @@ fn simulated_session_with_its_measured_placement_gives_arm_peaks_within_10_perce
             .to_string();
         ok(&db, &["node", "calibrate", &id, "--model", file]);
     }
-    let mut add: Vec<&str> = vec![
-        "session",
-        "add",
-        "--player",
-        "1",
-        "--date",
-        "2026-12-15",
-        "--name",
-        "taped",
-    ];
-    add.extend(flags.iter().map(String::as_str));
-    ok(&db, &add);
+    let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
+    ok(&db, &session_add("1", "2026-12-15", "taped", &flags));
     let shown = ok(&db, &["session", "show", "1"]);
     assert!(
         shown.contains("waist node: 0.120 m off the bone, posterior face"),

@@ -206,6 +206,60 @@ pub fn json(db: &Path, args: &[&str]) -> serde_json::Value {
     serde_json::from_str(&ok(db, args)).expect("json")
 }
 
+/// `player add --first FIRST --last LAST --height-m HEIGHT --mass-kg MASS` and then
+/// `extra`, as arguments.
+pub fn player_add<'a>(
+    first: &'a str,
+    last: &'a str,
+    height_m: &'a str,
+    mass_kg: &'a str,
+    extra: &[&'a str],
+) -> Vec<&'a str> {
+    let mut args = vec!["player", "add", "--first", first, "--last", last];
+    args.extend(["--height-m", height_m, "--mass-kg", mass_kg]);
+    args.extend(extra);
+    args
+}
+
+/// `session add --player PLAYER --date DATE --name NAME` and then `extra`, as
+/// arguments.
+pub fn session_add<'a>(
+    player: &'a str,
+    date: &'a str,
+    name: &'a str,
+    extra: &[&'a str],
+) -> Vec<&'a str> {
+    let mut args = vec!["session", "add", "--player", player];
+    args.extend(["--date", date, "--name", name]);
+    args.extend(extra);
+    args
+}
+
+/// The `session add` flags placing the simulator's five nodes: 1 hand, 2 forearm,
+/// 3 upper arm, 4 chest, 5 waist.
+pub const SIM_NODES: [&str; 10] = [
+    "--hand-node",
+    "1",
+    "--forearm-node",
+    "2",
+    "--upper-arm-node",
+    "3",
+    "--chest-node",
+    "4",
+    "--waist-node",
+    "5",
+];
+
+/// `inkine sim --out OUT --gestures 1 --no-truth EXTRA... --json` (one pitch, no
+/// truth tables), its report parsed.
+pub fn sim_one_pitch(db: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
+    let out = out.to_str().expect("utf-8");
+    let mut args = vec!["sim", "--out", out, "--gestures", "1", "--no-truth"];
+    args.extend(extra);
+    args.push("--json");
+    json(db, &args)
+}
+
 /// A database with one player, nodes 1..=2 and one session; returns
 /// (db path, session id).
 pub fn setup(dir: &Path) -> (PathBuf, String) {
@@ -213,47 +267,40 @@ pub fn setup(dir: &Path) -> (PathBuf, String) {
     ok(&db, &["init"]);
     let player = ok(
         &db,
-        &[
-            "player",
-            "add",
-            "--first",
+        &player_add(
             "Sam",
-            "--last",
             "Arm",
-            "--height-m",
             "1.88",
-            "--mass-kg",
             "90",
-            "--throws",
-            "right",
-            "--forearm-m",
-            "0.28",
-            "--upper-arm-m",
-            "0.34",
-            "--sternum-shoulder-m",
-            "0.19",
-        ],
+            &[
+                "--throws",
+                "right",
+                "--forearm-m",
+                "0.28",
+                "--upper-arm-m",
+                "0.34",
+                "--sternum-shoulder-m",
+                "0.19",
+            ],
+        ),
     );
     ok(&db, &["node", "add", "1", "--notes", "hand"]);
     ok(&db, &["node", "add", "2", "--notes", "forearm"]);
     let session = ok(
         &db,
-        &[
-            "session",
-            "add",
-            "--player",
+        &session_add(
             player.trim(),
-            "--date",
             "2026-12-14",
-            "--name",
             "bullpen",
-            "--hand-node",
-            "1",
-            "--forearm-node",
-            "2",
-            "--dist-wrist-m",
-            "0.05",
-        ],
+            &[
+                "--hand-node",
+                "1",
+                "--forearm-node",
+                "2",
+                "--dist-wrist-m",
+                "0.05",
+            ],
+        ),
     );
     (db, session.trim().to_string())
 }
@@ -322,4 +369,21 @@ pub fn refused(db: &Path, args: &[&str], what: &[&str]) -> String {
     }
     assert_eq!(counts(db), before, "inkine {args:?} changed the database");
     e
+}
+
+/// A card that cannot be read, refused (as [`refused`] checks) saying each of
+/// `what` when imported alone and when imported beside `good` (a card that would
+/// import), and saying each of `inspect` when inspected.
+pub fn refused_card(
+    db: &Path,
+    session: &str,
+    card: &str,
+    good: &Path,
+    what: &[&str],
+    inspect: &[&str],
+) {
+    let good = good.to_str().expect("utf-8");
+    refused(db, &["import", "--session", session, card], what);
+    refused(db, &["import", "--session", session, good, card], what);
+    refused(db, &["log", "inspect", card], inspect);
 }
