@@ -9,7 +9,7 @@
 //! and moment within 10 % of the true peak (RMS) and at the peak, peak times
 //! within 3 ms.
 
-use inkine::calib::{CalibrationSet, ChannelCal, NodeCalibration, Sensor, SensorCal};
+use inkine::calib::CalibrationSet;
 use inkine::fusion::angles::{angle_series, wrap_pi};
 use inkine::fusion::frames::world::isb_from_segment;
 use inkine::fusion::skeleton::{
@@ -18,8 +18,9 @@ use inkine::fusion::skeleton::{
 use inkine::{Athlete, PipelineSettings, decode_cards, fuse_session};
 use inkine_sim::gesture::GestureKind;
 use inkine_sim::scenario::Scenario;
-use inkine_sim::sensor::{self as sim_sensor, NodeId, NodeSensor, SensorErrors};
+use inkine_sim::sensor::{NodeId, NodeSensor, SensorErrors};
 use inkine_sim::skeleton::{BALL_MASS_KG, BALL_RADIUS_M};
+use inkine_simlink::{Offsets, true_calibration};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 /// Chain order of the fusion skeleton (waist, chest, upper arm, forearm, hand).
@@ -34,40 +35,6 @@ const CHAIN: [NodeId; 5] = [
 /// start of its deceleration, where the loads peak.
 const BEFORE_MS: usize = 250;
 const AFTER_MS: usize = 50;
-
-/// What a bench calibration at power-on and the alignment pose measure of a
-/// simulated node: its slopes, its offsets moved by the turn-on bias, and its
-/// true mounting on the segment.
-fn measured_calibration(node: &NodeSensor) -> NodeCalibration {
-    let mut cal = NodeCalibration::nominal(node.node.id(), 1);
-    for (sensor, sim) in [
-        (Sensor::HighAcc, sim_sensor::Sensor::HighAcc),
-        (Sensor::LowAcc, sim_sensor::Sensor::LowAcc),
-        (Sensor::HighGyro, sim_sensor::Sensor::HighGyro),
-        (Sensor::LowGyro, sim_sensor::Sensor::LowGyro),
-    ] {
-        *cal.sensor_mut(sensor) = SensorCal {
-            axes: [0, 1, 2].map(|a| {
-                let c = node.calibration.channel(sim, a);
-                let bias = if node.errors.bias {
-                    node.bias_si[sim as usize][a]
-                } else {
-                    0.0
-                };
-                ChannelCal {
-                    slope_counts_per_si: c.slope_counts_per_si,
-                    offset_counts: c.offset_counts + c.slope_counts_per_si * bias,
-                    offset_sigma_counts: None,
-                }
-            }),
-            full: None,
-        };
-    }
-    cal.mounting.measured_segment_from_node = Some(UnitQuaternion::from_rotation_matrix(
-        &Rotation3::from_matrix_unchecked(*node.placement.node_to_segment.matrix()),
-    ));
-    cal
-}
 
 fn v3(a: [f64; 3]) -> Vector3<f64> {
     Vector3::new(a[0], a[1], a[2])
@@ -101,7 +68,8 @@ fn cards_to_joint_loads_through_beacon_alignment() {
         .map(|&id| session.node(id).expect("five nodes"))
         .collect();
     for n in &nodes {
-        calibrations.insert(measured_calibration(n));
+        // what a bench calibration at power-on and the alignment pose measure
+        calibrations.insert(true_calibration(n, Offsets::AtPowerOn));
     }
     let mut skeleton = Skeleton::pitcher(
         &Anthropometrics::default(),
