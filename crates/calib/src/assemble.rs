@@ -49,7 +49,7 @@ pub enum StreamError {
         revision: Option<u32>,
     },
     /// The calibration cannot be applied.
-    #[error("node {node}: unusable calibration: {source}")]
+    #[error("node {node}: unusable calibration")]
     Model {
         /// The node.
         node: u8,

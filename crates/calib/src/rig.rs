@@ -402,7 +402,7 @@ pub enum RigError {
         missing: Vec<(Sensor, usize)>,
     },
     /// A channel's fit refused its steps.
-    #[error("{source}")]
+    #[error("{} axis {axis}", sensor.name())]
     Fit {
         /// The sensor.
         sensor: Sensor,
@@ -422,7 +422,7 @@ pub enum RigError {
         logged: u32,
     },
     /// The fitted model is unusable.
-    #[error("fitted model: {0}")]
+    #[error("fitted model")]
     Model(#[from] ModelError),
 }
 

@@ -500,10 +500,10 @@ pub struct TruthTable {
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
     /// Writing failed.
-    #[error("write failed: {0}")]
+    #[error("write failed")]
     Io(#[from] std::io::Error),
     /// Serialising failed.
-    #[error("serialise failed: {0}")]
+    #[error("serialise failed")]
     Serde(#[from] postcard::Error),
 }
 

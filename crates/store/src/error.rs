@@ -6,10 +6,10 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
     /// SQLite failed (I/O, a constraint, a locked file).
-    #[error("database: {0}")]
+    #[error("database")]
     Sql(#[from] rusqlite::Error),
     /// A log file could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Io {
         /// The file.
         path: PathBuf,
@@ -65,7 +65,7 @@ pub enum StoreError {
         other_file: String,
     },
     /// A stored calibration model could not be (de)serialized.
-    #[error("calibration model of node {node}: {source}")]
+    #[error("calibration model of node {node}")]
     Model {
         /// The node.
         node: u8,
