@@ -343,27 +343,18 @@ fn calibrate_all(
                     .collect::<anyhow::Result<Calibrated>>()
             },
             || -> anyhow::Result<_> {
-                let mut write = |store: &mut Store| -> anyhow::Result<()> {
+                let write = |store: &mut Store| -> anyhow::Result<()> {
                     if let Some((which, rows)) = written.take() {
                         write_round(store, &which, rows, &mut results)?;
                     }
                     Ok(())
                 };
-                match reader.as_mut() {
-                    // the next round read on the second connection meanwhile
-                    Some(reader) => {
-                        // moved in: a connection may move between threads, not be shared
-                        let reader: &mut Store = reader;
-                        let (wrote, next) =
-                            rayon::join(|| write(store), move || load(reader, next));
-                        wrote?;
-                        next
-                    }
-                    None => {
-                        write(store)?;
-                        load(store, next)
-                    }
-                }
+                let (wrote, next) =
+                    crate::rounds::write_and_read(store, reader.as_mut(), write, |reader| {
+                        load(reader, next)
+                    });
+                wrote?;
+                next
             },
         );
         let next = io?;

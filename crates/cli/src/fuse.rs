@@ -389,7 +389,8 @@ fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fused> {
     })
 }
 
-fn spread(s: Option<Summary>) -> Option<Spread> {
+/// A fusion summary as the store keeps it.
+pub(crate) fn spread(s: Option<Summary>) -> Option<Spread> {
     s.map(|s| Spread {
         mean: s.mean,
         sd: s.sd,
@@ -583,23 +584,14 @@ pub fn fuse_gestures(
                 || -> anyhow::Result<_> {
                     let ready = std::mem::take(&mut results);
                     let (models, load_skipped) = (&mut models, &mut load_skipped);
-                    match reader.as_mut() {
-                        // the next round read on the second connection meanwhile
-                        Some(reader) => {
-                            // moved in: a connection may move between threads, not be shared
-                            let reader: &mut Store = reader;
-                            let (wrote, next) = rayon::join(
-                                || write_results(store, ready, &mut fused, &mut skipped),
-                                move || load_round(reader, next, models, load_skipped),
-                            );
-                            wrote?;
-                            Ok(next)
-                        }
-                        None => {
-                            write_results(store, ready, &mut fused, &mut skipped)?;
-                            Ok(load_round(store, next, models, load_skipped))
-                        }
-                    }
+                    let (wrote, next) = crate::rounds::write_and_read(
+                        store,
+                        reader.as_mut(),
+                        |store| write_results(store, ready, &mut fused, &mut skipped),
+                        |reader| load_round(reader, next, models, load_skipped),
+                    );
+                    wrote?;
+                    Ok(next)
                 },
             );
             loaded = io?;

@@ -22,6 +22,7 @@ mod orient;
 pub mod output;
 pub mod people;
 pub mod plot;
+mod rounds;
 pub mod simulate;
 pub mod stats;
 

@@ -55,89 +55,67 @@ pub fn print(stats: &[SessionStats]) {
         let Some(sum) = &s.summary else { continue };
         println!();
         println!("session {}: {} pitches", s.session, sum.gestures);
-        let cell = |x: Option<Spread>, k: f64, digits: usize| -> Vec<String> {
-            match x {
-                Some(x) => [x.mean, x.sd, x.min, x.max]
-                    .iter()
-                    .map(|v| format!("{:.digits$}", v * k))
-                    .collect(),
-                None => vec!["-".into(); 4],
-            }
-        };
-        let deg = 1f64.to_degrees();
-        let rows: Vec<Vec<String>> = [
-            ("max ER, deg", cell(sum.max_external_rotation_rad, deg, 1)),
-            (
-                "peak IR velocity, deg/s",
-                cell(sum.peak_ir_velocity_rad_s, deg, 0),
-            ),
-            ("elbow varus, N·m", cell(sum.peak_elbow_varus_n_m, 1.0, 1)),
-            ("shoulder IR, N·m", cell(sum.peak_shoulder_ir_n_m, 1.0, 1)),
-            ("distraction, N", cell(sum.peak_distraction_n, 1.0, 0)),
-        ]
-        .into_iter()
-        .map(|(name, mut v)| {
-            v.insert(0, name.to_string());
-            v
-        })
-        .collect();
         println!("peaks of the 1 kHz series as fused:");
-        table(&["", "mean", "sd", "min", "max"], &rows);
+        peak_table([
+            sum.max_external_rotation_rad,
+            sum.peak_ir_velocity_rad_s,
+            sum.peak_elbow_varus_n_m,
+            sum.peak_shoulder_ir_n_m,
+            sum.peak_distraction_n,
+        ]);
         print_low_passed(&s.gestures);
         print_segments(&s.segments);
     }
 }
 
+/// Mean, sd, minimum and maximum of the five pitch peaks, in that order:
+/// max ER, peak IR velocity, elbow varus, shoulder IR, distraction.
+fn peak_table(peaks: [Option<Spread>; 5]) {
+    let deg = 1f64.to_degrees();
+    let rows: Vec<Vec<String>> = [
+        ("max ER, deg", deg, 1),
+        ("peak IR velocity, deg/s", deg, 0),
+        ("elbow varus, N·m", 1.0, 1),
+        ("shoulder IR, N·m", 1.0, 1),
+        ("distraction, N", 1.0, 0),
+    ]
+    .into_iter()
+    .zip(peaks)
+    .map(|((name, k, digits), x)| {
+        let mut row = vec![name.to_string()];
+        match x {
+            Some(x) => {
+                row.extend([x.mean, x.sd, x.min, x.max].map(|v| format!("{:.digits$}", v * k)))
+            }
+            None => row.extend(std::iter::repeat_n("-".to_string(), 4)),
+        }
+        row
+    })
+    .collect();
+    table(&["", "mean", "sd", "min", "max"], &rows);
+}
+
 /// The session's peaks after a motion lab's low-pass: the figures to compare
-/// with published envelopes (which are peaks of filtered series), computed
-/// from each gesture's stored low-passed peaks.
+/// with published values (which are peaks of filtered series), over each
+/// gesture's stored low-passed peaks.
 fn print_low_passed(gestures: &[GestureStats]) {
     let lp: Vec<_> = gestures.iter().filter_map(|g| g.stats.low_passed).collect();
     let Some(first) = lp.first() else { return };
-    let deg = 1f64.to_degrees();
-    let cell = |f: fn(&inkine_store::LowPassedPeaks) -> f64, k: f64, digits: usize| {
-        match inkine_fusion::stats::Summary::of(lp.iter().map(f)) {
-            Some(x) => [x.mean, x.sd, x.min, x.max]
-                .iter()
-                .map(|v| format!("{:.digits$}", v * k))
-                .collect(),
-            None => vec!["-".to_string(); 4],
-        }
+    let of = |f: fn(&inkine_store::LowPassedPeaks) -> f64| {
+        crate::fuse::spread(inkine_fusion::stats::Summary::of(lp.iter().map(f)))
     };
-    let rows: Vec<Vec<String>> = [
-        (
-            "max ER, deg",
-            cell(|l| l.max_external_rotation_rad.value, deg, 1),
-        ),
-        (
-            "peak IR velocity, deg/s",
-            cell(|l| l.peak_ir_velocity_rad_s.value, deg, 0),
-        ),
-        (
-            "elbow varus, N·m",
-            cell(|l| l.peak_elbow_varus_n_m.value, 1.0, 1),
-        ),
-        (
-            "shoulder IR, N·m",
-            cell(|l| l.peak_shoulder_ir_n_m.value, 1.0, 1),
-        ),
-        (
-            "distraction, N",
-            cell(|l| l.peak_distraction_n.value, 1.0, 0),
-        ),
-    ]
-    .into_iter()
-    .map(|(name, mut v)| {
-        v.insert(0, name.to_string());
-        v
-    })
-    .collect();
     println!();
     println!(
         "low-passed at {} Hz as motion labs report them (compare these with published values):",
         first.cutoff_hz
     );
-    table(&["", "mean", "sd", "min", "max"], &rows);
+    peak_table([
+        of(|l| l.max_external_rotation_rad.value),
+        of(|l| l.peak_ir_velocity_rad_s.value),
+        of(|l| l.peak_elbow_varus_n_m.value),
+        of(|l| l.peak_shoulder_ir_n_m.value),
+        of(|l| l.peak_distraction_n.value),
+    ]);
 }
 
 /// The per-segment peaks of a session: mean ± sd (min..max) of each

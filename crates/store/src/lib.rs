@@ -44,6 +44,15 @@ pub use samples::ImuRange;
 use rusqlite::Connection;
 use std::path::Path;
 
+/// The caches of a connection that moves a day's samples: a file's import
+/// is one transaction of up to millions of rows, and a 64 MiB page cache
+/// keeps it from spilling pages to the WAL early; reading samples back maps
+/// the file instead of copying it.
+fn bulk_cache(conn: &Connection) -> rusqlite::Result<()> {
+    conn.pragma_update(None, "cache_size", -65536)?;
+    conn.pragma_update(None, "mmap_size", 1_i64 << 30)
+}
+
 /// An open inkine database.
 pub struct Store {
     /// Dropped first: its thread stops before the writer's connection
@@ -67,13 +76,9 @@ impl Store {
         // leaves the main file untouched.
         conn.pragma_update(None, "journal_mode", "WAL")?;
         conn.pragma_update(None, "synchronous", "NORMAL")?;
-        // a file's import is one transaction of up to millions of rows: a
-        // 64 MiB page cache keeps it from spilling pages to the WAL early
-        conn.pragma_update(None, "cache_size", -65536)?;
-        // the statement journals of multi-row inserts stay in memory, and
-        // reading a day's samples back maps the file instead of copying it
+        // the statement journals of multi-row inserts stay in memory
         conn.pragma_update(None, "temp_store", "MEMORY")?;
-        conn.pragma_update(None, "mmap_size", 1_i64 << 30)?;
+        bulk_cache(&conn)?;
         let mut store = Self::setup(conn, schema::SCHEMA_VERSION)?;
         store.checkpointer = checkpoint::Checkpointer::start(path.as_ref());
         if store.checkpointer.is_some() {
@@ -95,8 +100,7 @@ impl Store {
             &path,
             rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX,
         )?;
-        conn.pragma_update(None, "cache_size", -65536)?;
-        conn.pragma_update(None, "mmap_size", 1_i64 << 30)?;
+        bulk_cache(&conn)?;
         conn.busy_timeout(std::time::Duration::from_secs(10))?;
         // the schema is this store's, migrated when it opened
         Ok(Some(Self {

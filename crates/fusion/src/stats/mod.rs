@@ -304,11 +304,8 @@ fn metrics(
             -wrap_pi(er[b] - er[a]) / ((b - a) as f64 * dt)
         })
         .collect());
-    let er = match cutoff_hz {
-        // filtered on one branch: the series from `angle_series` is unwrapped
-        Some(_) => lp(er),
-        None => er,
-    };
+    // filtered on one branch: the series from `angle_series` is unwrapped
+    let er = lp(er);
     let y_h = |k: usize| out.segments[ua].orientation[k] * Vector3::y();
     let z_f = |k: usize| out.segments[fa].orientation[k] * Vector3::z();
     let varus = lp((0..n)
