@@ -1,17 +1,21 @@
 //! Import throughput: sample rows written per second by `commit_log`, on a
 //! synthetic log of one node with marked gestures (every record framed),
-//! into a fresh WAL database on disk.
+//! into a fresh WAL database on disk; and the same for the day's usual
+//! case, a second node's card of the same gestures into a database that
+//! holds the first's.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use inkine_protocol::{
     BLOCK_LEN, BlockBuilder, CompassRecord, EventKind, ImuRecord, Meta, MetaRecord, Record,
 };
-use inkine_store::{FramingParams, GestureType, NewPlayer, NewSession, Store, prepare_log_bytes};
+use inkine_store::{
+    FramingParams, GestureType, NewPlayer, NewSession, PreparedLog, Store, prepare_log_bytes,
+};
 
 /// `gestures` marked gestures of 3 s, back to back: 1 kHz IMU records (two
 /// high-range to one low-range, as the node multiplexes), a compass reading
 /// every 150 ms and a beacon every 100 ms.
-fn synthetic_log(gestures: u32) -> Vec<u8> {
+fn synthetic_log(gestures: u32, node: u8) -> Vec<u8> {
     let mut records = Vec::new();
     let total_ms = gestures as u64 * 3000;
     for t in 1..=total_ms {
@@ -59,7 +63,7 @@ fn synthetic_log(gestures: u32) -> Vec<u8> {
     let mut it = records.into_iter().peekable();
     let mut seq = 0;
     while let Some(first) = it.peek().copied() {
-        let mut b = BlockBuilder::new(&mut sector, 1, seq, u32::from(first.timestamp_ms()));
+        let mut b = BlockBuilder::new(&mut sector, node, seq, u32::from(first.timestamp_ms()));
         while let Some(r) = it.peek() {
             if !b.fits(r.bit_len()) {
                 break;
@@ -74,9 +78,62 @@ fn synthetic_log(gestures: u32) -> Vec<u8> {
     image
 }
 
+/// A database with one pitcher's session, in memory with
+/// `INKINE_BENCH_MEMORY` set, else the file `path`.
+fn fresh_store(path: &std::path::Path) -> (Store, inkine_store::SessionId) {
+    let mut store = if std::env::var_os("INKINE_BENCH_MEMORY").is_some() {
+        Store::open_in_memory().expect("open")
+    } else {
+        Store::open(path).expect("open")
+    };
+    let player = store
+        .add_player(&NewPlayer {
+            first_name: "Bench".into(),
+            last_name: "Mark".into(),
+            number: None,
+            player_type: inkine_store::PlayerType::Pitcher,
+            date_of_birth: None,
+            age_years: None,
+            height_m: 1.85,
+            mass_kg: 90.0,
+            prev_shoulder_pain: false,
+            prev_shoulder_surgery: false,
+            batting_hand: inkine_store::Hand::Right,
+            pitching_hand: inkine_store::Hand::Right,
+            anthropometrics: None,
+        })
+        .expect("player");
+    let session = store
+        .add_session(&NewSession {
+            player,
+            date: "2026-01-01".into(),
+            name: "bench".into(),
+            player_type: inkine_store::PlayerType::Pitcher,
+            placement: Default::default(),
+        })
+        .expect("session");
+    (store, session)
+}
+
+fn commit(store: &mut Store, session: inkine_store::SessionId, log: &PreparedLog) {
+    match store
+        .commit_log(session, log, GestureType::Pitch, &mut |_| {})
+        .expect("import")
+    {
+        inkine_store::ImportOutcome::Imported(s) => assert_eq!(s.samples_stored, log.rows()),
+        other => panic!("not imported: {other:?}"),
+    }
+}
+
 fn bench_import(c: &mut Criterion) {
-    let image = synthetic_log(40);
+    let image = synthetic_log(40, 1);
     let log = prepare_log_bytes("bench.log", &image, &FramingParams::default()).expect("decodes");
+    let second = prepare_log_bytes(
+        "bench2.log",
+        &synthetic_log(40, 2),
+        &FramingParams::default(),
+    )
+    .expect("decodes");
     let rows = log.rows();
     eprintln!("{rows} sample rows in {} bytes of log", image.len());
     let dir = tempfile::tempdir().expect("tempdir");
@@ -84,52 +141,26 @@ fn bench_import(c: &mut Criterion) {
     group.throughput(Throughput::Elements(rows));
     group.sample_size(10);
     let mut n = 0;
+    let mut path = || {
+        n += 1;
+        dir.path().join(format!("bench{n}.db"))
+    };
     group.bench_function("commit_log (sample rows)", |b| {
         b.iter_batched(
+            || fresh_store(&path()),
+            |(mut store, session)| commit(&mut store, session, &log),
+            criterion::BatchSize::PerIteration,
+        );
+    });
+    group.throughput(Throughput::Elements(second.rows()));
+    group.bench_function("commit_log, second node's card (sample rows)", |b| {
+        b.iter_batched(
             || {
-                n += 1;
-                let mut store = if std::env::var_os("INKINE_BENCH_MEMORY").is_some() {
-                    Store::open_in_memory().expect("open")
-                } else {
-                    Store::open(dir.path().join(format!("bench{n}.db"))).expect("open")
-                };
-                let player = store
-                    .add_player(&NewPlayer {
-                        first_name: "Bench".into(),
-                        last_name: "Mark".into(),
-                        number: None,
-                        player_type: inkine_store::PlayerType::Pitcher,
-                        date_of_birth: None,
-                        age_years: None,
-                        height_m: 1.85,
-                        mass_kg: 90.0,
-                        prev_shoulder_pain: false,
-                        prev_shoulder_surgery: false,
-                        batting_hand: inkine_store::Hand::Right,
-                        pitching_hand: inkine_store::Hand::Right,
-                        anthropometrics: None,
-                    })
-                    .expect("player");
-                let session = store
-                    .add_session(&NewSession {
-                        player,
-                        date: "2026-01-01".into(),
-                        name: "bench".into(),
-                        player_type: inkine_store::PlayerType::Pitcher,
-                        placement: Default::default(),
-                    })
-                    .expect("session");
+                let (mut store, session) = fresh_store(&path());
+                commit(&mut store, session, &log);
                 (store, session)
             },
-            |(mut store, session)| {
-                let outcome = store
-                    .commit_log(session, &log, GestureType::Pitch, &mut |_| {})
-                    .expect("import");
-                match outcome {
-                    inkine_store::ImportOutcome::Imported(s) => assert_eq!(s.samples_stored, rows),
-                    other => panic!("not imported: {other:?}"),
-                }
-            },
+            |(mut store, session)| commit(&mut store, session, &second),
             criterion::BatchSize::PerIteration,
         );
     });

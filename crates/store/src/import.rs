@@ -542,8 +542,10 @@ impl Store {
         )?;
         let import = ImportId(tx.last_insert_rowid());
         let mut gestures_new = 0;
-        let mut written = 0u64;
-        let mut next_report = PROGRESS_EVERY;
+        // written once every gesture has its id, in key order so the import
+        // appends: a gesture new to the database gets the next id, above
+        // those of the file's later gestures that other cards stored already
+        let mut to_write: Vec<(i64, u8, &NodeSamples)> = Vec::new();
         for g in &log.gestures {
             let existing: Option<i64> = tx
                 .query_row(
@@ -604,12 +606,18 @@ impl Store {
                         samples.mag.len() as i64,
                     ],
                 )?;
-                write_samples(&tx, gesture, node, samples)?;
-                written += samples.rows();
-                if written >= next_report {
-                    progress(written);
-                    next_report = written + PROGRESS_EVERY;
-                }
+                to_write.push((gesture, node, samples));
+            }
+        }
+        to_write.sort_by_key(|&(gesture, node, _)| (gesture, node));
+        let mut written = 0u64;
+        let mut next_report = PROGRESS_EVERY;
+        for (gesture, node, samples) in to_write {
+            write_samples(&tx, import, gesture, node, samples)?;
+            written += samples.rows();
+            if written >= next_report {
+                progress(written);
+                next_report = written + PROGRESS_EVERY;
             }
         }
         tx.commit()?;
@@ -624,18 +632,20 @@ impl Store {
     }
 }
 
-const IMU_COLUMNS: &str = "PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, NODE_TIME_MS, \
-    BASE_TIME_S, GYRO_PITCH_COUNTS, GYRO_ROLL_COUNTS, GYRO_YAW_COUNTS, ACC_X_COUNTS, \
-    ACC_Y_COUNTS, ACC_Z_COUNTS";
+const IMU_COLUMNS: &str = "IMPORT_ID, PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, \
+    NODE_TIME_MS, BASE_TIME_S, GYRO_PITCH_COUNTS, GYRO_ROLL_COUNTS, GYRO_YAW_COUNTS, \
+    ACC_X_COUNTS, ACC_Y_COUNTS, ACC_Z_COUNTS";
 
 fn imu_rows(
+    import: ImportId,
     gesture: i64,
     node: u8,
     rows: &[(f64, RawImuSample)],
-) -> impl Iterator<Item = [Cell<'static>; 11]> + '_ {
+) -> impl Iterator<Item = [Cell<'static>; 12]> + '_ {
     rows.iter().enumerate().map(move |(i, (t, s))| {
         let c = |v: u16| Cell::Int(i64::from(v));
         [
+            Cell::Int(import.0),
             Cell::Int(gesture),
             Cell::Int(i64::from(node)),
             Cell::Int(i as i64),
@@ -653,6 +663,7 @@ fn imu_rows(
 
 fn write_samples(
     tx: &rusqlite::Transaction<'_>,
+    import: ImportId,
     gesture: i64,
     node: u8,
     s: &NodeSamples,
@@ -662,25 +673,26 @@ fn write_samples(
         tx,
         "RAW_GESTURE_DATA",
         IMU_COLUMNS,
-        imu_rows(gesture, node, &s.high),
+        imu_rows(import, gesture, node, &s.high),
     )?;
     insert_rows(
         tx,
         "RAW_LOW_GESTURE_DATA",
         IMU_COLUMNS,
-        imu_rows(gesture, node, &s.low),
+        imu_rows(import, gesture, node, &s.low),
     )?;
     insert_rows(
         tx,
         "RAW_COMPASS_GESTURE_DATA",
-        "PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, SAMPLE_NUMBER, NODE_TIME_MS, \
-         BASE_TIME_S, HEADING_DECIDEG, PITCH_DECIDEG, ROLL_DECIDEG",
+        "IMPORT_ID, PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, SAMPLE_NUMBER, \
+         NODE_TIME_MS, BASE_TIME_S, HEADING_DECIDEG, PITCH_DECIDEG, ROLL_DECIDEG",
         s.compass.iter().enumerate().map(|(i, (t, c))| {
             // the thesis' sample number: the high-range sample this reading sits at
             let sample_number = s
                 .high
                 .partition_point(|h| h.1.node_time_ms < c.node_time_ms);
             [
+                Cell::Int(import.0),
                 Cell::Int(gesture),
                 Cell::Int(n),
                 Cell::Int(i as i64),
@@ -696,10 +708,11 @@ fn write_samples(
     insert_rows(
         tx,
         "RAW_MAG_GESTURE_DATA",
-        "PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, NODE_TIME_MS, BASE_TIME_S, \
-         MAG_X_COUNTS, MAG_Y_COUNTS, MAG_Z_COUNTS",
+        "IMPORT_ID, PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, NODE_TIME_MS, \
+         BASE_TIME_S, MAG_X_COUNTS, MAG_Y_COUNTS, MAG_Z_COUNTS",
         s.mag.iter().enumerate().map(|(i, (t, m))| {
             [
+                Cell::Int(import.0),
                 Cell::Int(gesture),
                 Cell::Int(n),
                 Cell::Int(i as i64),

@@ -249,6 +249,7 @@ impl Store {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rusqlite::params;
 
     #[test]
     fn migrations_are_stepwise_and_keep_data() {
@@ -315,6 +316,105 @@ mod tests {
             .collect();
         assert_eq!(forces, [1.0, 2.0, 3.0, 4.0]);
         assert_eq!(series[1].samples[1].sample_index, 1);
+    }
+
+    #[test]
+    fn raw_samples_migrate_to_their_import_keyed_layout() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v7.db");
+        {
+            let store = Store::setup(Connection::open(&path).unwrap(), 7).unwrap();
+            store
+                .conn
+                .execute_batch(
+                    "INSERT INTO PLAYER_INFO (PLAYER_SEQ_ID, FIRST_NAME, LAST_NAME, PLAYER_TYPE,
+                        HEIGHT_M, MASS_KG, BATTING_HAND, PITCHING_HAND)
+                     VALUES (1, 'A', 'B', 'pitcher', 1.8, 80, 'right', 'right');
+                     INSERT INTO PLAYER_SESSIONS VALUES (1, 1, '2026-12-15', 's');
+                     INSERT INTO PLAYER_GESTURES (PLAYER_GESTURES_SEQ_ID, PLAYER_SESSIONS_SEQ_ID,
+                        GESTURE_NUMBER, GESTURE_TYPE, SOURCE_FILE_NAME, FRAMING, START_BASE_S,
+                        END_BASE_S) VALUES (9, 1, 1, 'pitch', 'card', 'marker', 0, 1);
+                     INSERT INTO NODE_DATA (NODE_ID) VALUES (3);
+                     INSERT INTO IMPORTED_FILE (IMPORT_ID, PLAYER_SESSIONS_SEQ_ID, FILE_NAME,
+                        FILE_SHA256, FILE_BYTES, BLOCKS_READ, BLOCKS_LOST, RECORDS_DECODED,
+                        RECORDS_LOST_ON_NODE, CLOCK_ALIGNED, GESTURES_FRAMED, SAMPLES_STORED,
+                        SAMPLES_OUTSIDE_GESTURES) VALUES (2, 1, 'card', 'ab', 512, 1, 0, 5, 0, 1, 1, 5, 0);
+                     INSERT INTO GESTURE_NODE VALUES (9, 3, 2, 2, 1, 1, 1);
+                     INSERT INTO RAW_GESTURE_DATA VALUES (9, 3, 1, 101, 0.101, 1, 2, 3, 4, 5, 6);
+                     INSERT INTO RAW_GESTURE_DATA VALUES (9, 3, 0, 100, 0.100, 7, 8, 9, 10, 11, 12);
+                     INSERT INTO RAW_LOW_GESTURE_DATA VALUES (9, 3, 0, 100, 0.100, 1, 1, 1, 2, 2, 2);
+                     INSERT INTO RAW_COMPASS_GESTURE_DATA VALUES (9, 3, 0, 1, 101, 0.101, 900, 10, -5);
+                     INSERT INTO RAW_MAG_GESTURE_DATA VALUES (9, 3, 0, 100, 0.100, -20, 30, 400);",
+                )
+                .unwrap();
+        }
+        let store = Store::open(&path).unwrap();
+        let (g, high) = (model::GestureId(9), samples::ImuRange::High);
+        let raw = store.raw_imu(g, 3, high).unwrap();
+        let times: Vec<u64> = raw.iter().map(|s| s.sample.node_time_ms).collect();
+        assert_eq!(times, [100, 101]);
+        assert_eq!(raw[1].sample.acc_counts, [4, 5, 6]);
+        let low = store.raw_imu(g, 3, samples::ImuRange::Low).unwrap();
+        assert_eq!(low[0].sample.acc_counts, [2, 2, 2]);
+        assert_eq!(
+            store.raw_compass(g, 3).unwrap()[0].1.sample.heading_decideg,
+            900
+        );
+        assert_eq!(
+            store.raw_mag(g, 3).unwrap()[0].sample.mag_counts,
+            [-20, 30, 400]
+        );
+        for table in [
+            "RAW_GESTURE_DATA",
+            "RAW_LOW_GESTURE_DATA",
+            "RAW_COMPASS_GESTURE_DATA",
+            "RAW_MAG_GESTURE_DATA",
+        ] {
+            let imports: Vec<i64> = store
+                .conn
+                .prepare(&format!("SELECT DISTINCT IMPORT_ID FROM {table}"))
+                .unwrap()
+                .query_map([], |r| r.get(0))
+                .unwrap()
+                .collect::<rusqlite::Result<_>>()
+                .unwrap();
+            assert_eq!(imports, [2], "{table}");
+            // a gesture's node is read by a seek on the key, not a scan
+            let plan: Vec<String> = store
+                .conn
+                .prepare(&format!(
+                    "EXPLAIN QUERY PLAN SELECT * FROM {table} {}",
+                    samples::OF_GESTURE_NODE
+                ))
+                .unwrap()
+                .query_map(params![9, 3], |r| r.get(3))
+                .unwrap()
+                .collect::<rusqlite::Result<_>>()
+                .unwrap();
+            assert!(
+                plan.iter()
+                    .any(|p| p.starts_with(&format!("SEARCH {table} USING PRIMARY KEY"))),
+                "{table}: {plan:?}"
+            );
+            assert!(!plan.iter().any(|p| p.starts_with("SCAN")), "{plan:?}");
+        }
+        // deleting the import still takes its samples with it
+        store
+            .conn
+            .execute("DELETE FROM IMPORTED_FILE WHERE IMPORT_ID = 2", [])
+            .unwrap();
+        let left: i64 = store
+            .conn
+            .query_row(
+                "SELECT (SELECT count(*) FROM GESTURE_NODE) + (SELECT count(*) FROM RAW_GESTURE_DATA)
+                    + (SELECT count(*) FROM RAW_LOW_GESTURE_DATA)
+                    + (SELECT count(*) FROM RAW_COMPASS_GESTURE_DATA)
+                    + (SELECT count(*) FROM RAW_MAG_GESTURE_DATA)",
+                [],
+                |r| r.get(0),
+            )
+            .unwrap();
+        assert_eq!(left, 0);
     }
 
     #[test]

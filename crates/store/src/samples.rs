@@ -38,6 +38,13 @@ fn gesture_from_row(r: &Row<'_>) -> rusqlite::Result<Gesture> {
     })
 }
 
+/// The rows of gesture `?1`'s node `?2` in a raw sample table, in order.
+/// The tables are keyed by import first (schema v8), so the import that
+/// wrote them is looked up to seek to them.
+pub(crate) const OF_GESTURE_NODE: &str = "WHERE IMPORT_ID = (SELECT IMPORT_ID FROM GESTURE_NODE
+        WHERE PLAYER_GESTURES_SEQ_ID = ?1 AND NODE_ID = ?2)
+    AND PLAYER_GESTURES_SEQ_ID = ?1 AND NODE_ID = ?2 ORDER BY SAMPLE_INDEX";
+
 /// Which raw IMU table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ImuRange {
@@ -87,7 +94,7 @@ impl Store {
         let mut stmt = self.conn.prepare_cached(&format!(
             "SELECT SAMPLE_INDEX, BASE_TIME_S, NODE_TIME_MS, GYRO_PITCH_COUNTS, GYRO_ROLL_COUNTS,
                 GYRO_YAW_COUNTS, ACC_X_COUNTS, ACC_Y_COUNTS, ACC_Z_COUNTS FROM {table}
-             WHERE PLAYER_GESTURES_SEQ_ID = ?1 AND NODE_ID = ?2 ORDER BY SAMPLE_INDEX"
+             {OF_GESTURE_NODE}"
         ))?;
         let rows = stmt.query_map(params![gesture.0, node], |r| {
             Ok(Stored {
@@ -110,11 +117,10 @@ impl Store {
         gesture: GestureId,
         node: u8,
     ) -> Result<Vec<(u32, Stored<RawCompassSample>)>> {
-        let mut stmt = self.conn.prepare_cached(
+        let mut stmt = self.conn.prepare_cached(&format!(
             "SELECT SAMPLE_INDEX, BASE_TIME_S, NODE_TIME_MS, HEADING_DECIDEG, PITCH_DECIDEG,
-                ROLL_DECIDEG, SAMPLE_NUMBER FROM RAW_COMPASS_GESTURE_DATA
-             WHERE PLAYER_GESTURES_SEQ_ID = ?1 AND NODE_ID = ?2 ORDER BY SAMPLE_INDEX",
-        )?;
+                ROLL_DECIDEG, SAMPLE_NUMBER FROM RAW_COMPASS_GESTURE_DATA {OF_GESTURE_NODE}"
+        ))?;
         let rows = stmt.query_map(params![gesture.0, node], |r| {
             Ok((
                 r.get(6)?,
@@ -135,11 +141,10 @@ impl Store {
 
     /// A node's raw magnetometer samples in a gesture, in order.
     pub fn raw_mag(&self, gesture: GestureId, node: u8) -> Result<Vec<Stored<RawMagSample>>> {
-        let mut stmt = self.conn.prepare_cached(
+        let mut stmt = self.conn.prepare_cached(&format!(
             "SELECT SAMPLE_INDEX, BASE_TIME_S, NODE_TIME_MS, MAG_X_COUNTS, MAG_Y_COUNTS,
-                MAG_Z_COUNTS FROM RAW_MAG_GESTURE_DATA
-             WHERE PLAYER_GESTURES_SEQ_ID = ?1 AND NODE_ID = ?2 ORDER BY SAMPLE_INDEX",
-        )?;
+                MAG_Z_COUNTS FROM RAW_MAG_GESTURE_DATA {OF_GESTURE_NODE}"
+        ))?;
         let rows = stmt.query_map(params![gesture.0, node], |r| {
             Ok(Stored {
                 sample_index: r.get(0)?,
