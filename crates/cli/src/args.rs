@@ -98,6 +98,20 @@ pub enum Command {
     /// OpenSim's coordinate names. Without `--format`, the extension of
     /// `--out` (.mcap, .sto, .mot) chooses, else CSV.
     Export(ExportArgs),
+    /// Import a session's cards, calibrate and fuse them, in one pass.
+    ///
+    /// The results of `import`, `calibrate --session` and `fuse --session`
+    /// run one after the other, in less time: the cards' framed samples are
+    /// decoded once and kept in memory for calibration and fusion instead
+    /// of being read back, each gesture's nodes are calibrated and the
+    /// gesture fused in the same round, and the database writes one round
+    /// while the cores compute the next. Every node in the cards needs a
+    /// stored calibration (`inkine node calibrate`), which is checked
+    /// before anything is written, as the cards are. Gestures of the
+    /// session imported earlier are calibrated and fused again too. Prints
+    /// what each step did and the per-pitch joint loads (`inkine stats`
+    /// has the session summary).
+    Process(ProcessArgs),
     /// Fuse calibrated gestures into joint loads (GESTURE_PHYSICS, SWING_METADATA).
     ///
     /// Every gesture with calibrated samples on all five nodes (hand,
@@ -616,6 +630,17 @@ pub struct ImportArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `inkine process`
+#[derive(Debug, Args)]
+pub struct ProcessArgs {
+    /// The cards and how to frame them, as `inkine import` takes them.
+    #[command(flatten)]
+    pub import: ImportArgs,
+    /// The fusion method.
+    #[arg(long, value_enum, default_value = "direct")]
+    pub mode: FusionModeArg,
 }
 
 /// `inkine sim`

@@ -13,7 +13,7 @@ use inkine_calib::{NodeCalibration, RangeSource, StreamSettings, assemble_node_s
 use inkine_protocol::{CompassRecord, ImuRecord, Meta, MetaRecord, Record, TimedRecord};
 use inkine_store::{
     CalibSample, ChannelCalibration, GestureId, ImuRange, RawCompassSample, RawImuSample,
-    RawMagSample, SessionId, Store, Stored,
+    RawMagSample, SessionId, Store, Stored, import::NodeSamples,
 };
 use rayon::prelude::*;
 use serde::Serialize;
@@ -106,10 +106,8 @@ fn flag_bits(f: &inkine_calib::SampleFlags) -> u32 {
     bits
 }
 
-/// One node's stored raw samples of one gesture, as read from the database.
+/// One node's raw samples of one gesture, as stored.
 pub struct RawNode {
-    /// The gesture.
-    pub gesture: GestureId,
     /// The node.
     pub node: u8,
     /// High-range samples.
@@ -126,7 +124,6 @@ impl RawNode {
     /// Reads a node's raw samples of a gesture.
     pub fn load(store: &Store, gesture: GestureId, node: u8) -> anyhow::Result<Self> {
         Ok(Self {
-            gesture,
             node,
             high: store.raw_imu(gesture, node, ImuRange::High)?,
             low: store.raw_imu(gesture, node, ImuRange::Low)?,
@@ -139,6 +136,29 @@ impl RawNode {
         })
     }
 
+    /// A node's samples of a gesture as an import framed them, the rows
+    /// [`Store::commit_log`] wrote: each table's samples in order, indexed
+    /// from 0, so they equal what [`RawNode::load`] reads back.
+    pub fn from_framed(node: u8, samples: &NodeSamples) -> Self {
+        fn stored<T: Copy>(rows: &[(f64, T)]) -> Vec<Stored<T>> {
+            rows.iter()
+                .enumerate()
+                .map(|(i, &(base_time_s, sample))| Stored {
+                    sample_index: i as u32,
+                    base_time_s,
+                    sample,
+                })
+                .collect()
+        }
+        Self {
+            node,
+            high: stored(&samples.high),
+            low: stored(&samples.low),
+            compass: stored(&samples.compass),
+            mag: stored(&samples.mag),
+        }
+    }
+
     /// The gesture rebuilt through the calibration: the calibrated 1 kHz
     /// stream (with compass and magnetometer readings, which the calibrated
     /// tables do not keep) and the base-station time of each of its
@@ -148,7 +168,7 @@ impl RawNode {
         &self,
         cal: &NodeCalibration,
     ) -> anyhow::Result<(inkine_calib::NodeStream, Vec<f64>)> {
-        let (node, gesture, high) = (self.node, self.gesture, &self.high);
+        let (node, high) = (self.node, &self.high);
         let mut records: Vec<TimedRecord> = Vec::with_capacity(
             self.high.len() + self.low.len() + self.compass.len() + self.mag.len(),
         );
@@ -197,7 +217,7 @@ impl RawNode {
         // stable: same-millisecond records keep the order high, low, compass, mag
         records.sort_by_key(|r| r.time_ms);
         let stream = assemble_node_stream(&records, cal, &StreamSettings::default())
-            .with_context(|| format!("gesture {gesture}, node {node}"))?;
+            .with_context(|| format!("node {node}"))?;
         // base time of each node ms, from the stored high-range samples
         let base_of = |t: u64| -> f64 {
             let i = high.partition_point(|h| h.sample.node_time_ms < t);
@@ -278,7 +298,7 @@ pub struct NodeResult {
 const ROUND: usize = 32;
 
 /// One round's calibrated rows, by gesture-node: (stream rows, low rows).
-type Calibrated = Vec<(Vec<CalibSample>, Vec<CalibSample>)>;
+pub(crate) type Calibrated = Vec<(Vec<CalibSample>, Vec<CalibSample>)>;
 
 /// Calibrates every gesture of `session` with its nodes' stored models,
 /// replacing earlier results; `progress` is told the gesture-nodes done
@@ -290,23 +310,30 @@ pub fn calibrate_session(
     progress: &mut dyn FnMut(u64, u64),
 ) -> anyhow::Result<Vec<NodeResult>> {
     let gestures = store.gestures(session)?;
-    let mut models = BTreeMap::new();
-    for g in &gestures {
-        for &n in &g.nodes {
-            if models.contains_key(&n) {
-                continue;
-            }
-            let model: Option<NodeCalibration> = store.node_model(n)?;
-            let Some(model) = model else {
-                anyhow::bail!(
-                    "node {n} has no calibration (store one with `inkine node calibrate {n} --rig SHEET...` or `--model FILE`)"
-                );
-            };
-            models.insert(n, model);
-        }
-    }
+    let models = node_models(store, gestures.iter().flat_map(|g| g.nodes.iter().copied()))?;
     // the calibrated-sample writer checks its parents: no per-row checks in between
     store.bulk(|store| calibrate_all(store, &gestures, &models, progress))
+}
+
+/// The stored calibration of every node in `nodes`; fails, naming the
+/// first node without one, before anything is written.
+pub(crate) fn node_models(
+    store: &Store,
+    nodes: impl IntoIterator<Item = u8>,
+) -> anyhow::Result<BTreeMap<u8, NodeCalibration>> {
+    let mut models = BTreeMap::new();
+    for n in nodes {
+        if models.contains_key(&n) {
+            continue;
+        }
+        let Some(model) = store.node_model::<NodeCalibration>(n)? else {
+            anyhow::bail!(
+                "node {n} has no calibration (store one with `inkine node calibrate {n} --rig SHEET...` or `--model FILE`)"
+            );
+        };
+        models.insert(n, model);
+    }
+    Ok(models)
 }
 
 /// [`calibrate_session`]'s rounds, every node's model at hand.
@@ -326,7 +353,7 @@ fn calibrate_all(
         round
             .unwrap_or_default()
             .iter()
-            .map(|&(g, n)| RawNode::load(store, g, n))
+            .map(|&(g, n)| Ok(((g, n), RawNode::load(store, g, n)?)))
             .collect::<anyhow::Result<Vec<_>>>()
     };
     let mut reader = store.reader()?;
@@ -339,7 +366,10 @@ fn calibrate_all(
         let (calibrated, io) = rayon::join(
             || {
                 raw.par_iter()
-                    .map(|r| r.calibrated(&models[&r.node]))
+                    .map(|((g, _), r)| {
+                        r.calibrated(&models[&r.node])
+                            .with_context(|| format!("gesture {g}"))
+                    })
                     .collect::<anyhow::Result<Calibrated>>()
             },
             || -> anyhow::Result<_> {
@@ -359,7 +389,7 @@ fn calibrate_all(
         );
         let next = io?;
         done += raw.len() as u64;
-        let which = raw.iter().map(|r| (r.gesture, r.node)).collect();
+        let which = raw.iter().map(|(gn, _)| *gn).collect();
         written = Some((which, calibrated?));
         raw = next;
         progress(done, total);
@@ -371,7 +401,7 @@ fn calibrate_all(
 }
 
 /// Writes one round's calibrated rows and counts them per node.
-fn write_round(
+pub(crate) fn write_round(
     store: &mut Store,
     which: &[(GestureId, u8)],
     calibrated: Calibrated,
@@ -414,10 +444,15 @@ pub fn run(db: &std::path::Path, a: &CalibrateArgs) -> anyhow::Result<()> {
         gestures.len()
     );
     for r in &results {
-        println!(
-            "  node {}: {} gestures, {} samples at 1 kHz ({} with a saturated axis), {} low-range samples",
-            r.node, r.gestures, r.stream_samples, r.saturated_samples, r.low_samples
-        );
+        print_node_result(r);
     }
     Ok(())
+}
+
+/// One node's calibration, as the text output shows it.
+pub(crate) fn print_node_result(r: &NodeResult) {
+    println!(
+        "  node {}: {} gestures, {} samples at 1 kHz ({} with a saturated axis), {} low-range samples",
+        r.node, r.gestures, r.stream_samples, r.saturated_samples, r.low_samples
+    );
 }

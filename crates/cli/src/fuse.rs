@@ -40,7 +40,7 @@ const DT_S: f64 = 1e-3;
 const MPH_PER_M_S: f64 = 2.236_936_292_054_402;
 
 /// A gesture ready to fuse: its skeleton and input, and the grid's times.
-struct Prepared {
+pub(crate) struct Prepared {
     skeleton: Skeleton,
     handedness: Handedness,
     input: GestureInput,
@@ -49,7 +49,7 @@ struct Prepared {
 }
 
 /// What one fused gesture produced.
-struct Fused {
+pub(crate) struct Fused {
     joints: Vec<inkine_store::JointSeries>,
     stats: PitchStats,
     peaks: Vec<SegmentPeakRow>,
@@ -98,7 +98,7 @@ const CHAIN: [(SegmentKind, inkine_store::Segment); 5] = [
 ];
 
 /// The player's skeleton with the session's node placement.
-fn skeleton_of(
+pub(crate) fn skeleton_of(
     store: &Store,
     session: &inkine_store::Session,
 ) -> anyhow::Result<(Skeleton, Handedness)> {
@@ -134,13 +134,36 @@ fn skeleton_of(
     Ok((skeleton, anthro.handedness))
 }
 
-/// One gesture as read from the database: its nodes' raw samples (in
-/// chain order), their models, and the session's skeleton.
-struct Loaded {
-    gesture: Gesture,
-    skeleton: Skeleton,
-    handedness: Handedness,
-    nodes: Vec<(SegmentKind, RawNode, Arc<NodeCalibration>)>,
+/// What fusing a gesture takes: its nodes' raw samples (in chain order),
+/// their models, and the session's skeleton.
+pub(crate) struct Loaded {
+    pub(crate) skeleton: Skeleton,
+    pub(crate) handedness: Handedness,
+    pub(crate) nodes: Vec<(SegmentKind, RawNode, Arc<NodeCalibration>)>,
+}
+
+/// The node the session places on each segment of the chain, in chain
+/// order; refuses a gesture without samples of one of them (`nodes`, the
+/// nodes it has samples of).
+pub(crate) fn chain_nodes(
+    nodes: &[u8],
+    session: &inkine_store::Session,
+) -> anyhow::Result<Vec<(SegmentKind, inkine_store::Segment, u8)>> {
+    let placed = session.info.placement.nodes();
+    CHAIN
+        .iter()
+        .map(|&(kind, segment)| {
+            let node = placed
+                .iter()
+                .find(|(s, _)| *s == segment)
+                .map(|&(_, n)| n)
+                .ok_or_else(|| anyhow!("the session places no node on the {segment}"))?;
+            if !nodes.contains(&node) {
+                anyhow::bail!("no samples of node {node} ({segment}) in this gesture");
+            }
+            Ok((kind, segment, node))
+        })
+        .collect()
 }
 
 /// Reads what fusing `gesture` needs; refuses a gesture some node of the
@@ -152,17 +175,9 @@ fn load(
     body: &(Skeleton, Handedness),
     models: &mut BTreeMap<u8, Arc<NodeCalibration>>,
 ) -> anyhow::Result<Loaded> {
-    let placed = session.info.placement.nodes();
     let mut nodes = Vec::new();
-    for (kind, segment) in CHAIN {
-        let node = placed
-            .iter()
-            .find(|(s, _)| *s == segment)
-            .map(|&(_, n)| n)
-            .ok_or_else(|| anyhow!("the session places no node on the {segment}"))?;
-        if !gesture.nodes.contains(&node)
-            || store.calibrated_count(gesture.id, node, CalibTable::Stream)? == 0
-        {
+    for (kind, segment, node) in chain_nodes(&gesture.nodes, session)? {
+        if store.calibrated_count(gesture.id, node, CalibTable::Stream)? == 0 {
             anyhow::bail!(
                 "no calibrated samples of node {node} ({segment}); run `inkine calibrate`"
             );
@@ -181,7 +196,6 @@ fn load(
         nodes.push((kind, RawNode::load(store, gesture.id, node)?, model));
     }
     Ok(Loaded {
-        gesture: gesture.clone(),
         skeleton: body.0.clone(),
         handedness: body.1,
         nodes,
@@ -190,9 +204,8 @@ fn load(
 
 /// Builds a loaded gesture's fusion input: calibrated streams, smoothed
 /// orientations, all on one 1 kHz base-station grid. Pure computation.
-fn prepare(loaded: Loaded) -> anyhow::Result<Prepared> {
+pub(crate) fn prepare(loaded: Loaded) -> anyhow::Result<Prepared> {
     let Loaded {
-        gesture: _,
         mut skeleton,
         handedness,
         nodes: raw,
@@ -285,7 +298,7 @@ fn peak(p: (f64, usize)) -> Peak {
 }
 
 /// Fuses one prepared gesture.
-fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fused> {
+pub(crate) fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fused> {
     let out: FusionOutput = match mode {
         FusionModeArg::Direct => fuse_direct(&p.skeleton, &p.input, &KineticsSettings::default())?,
         FusionModeArg::PoseReset | FusionModeArg::Free => {
@@ -416,7 +429,7 @@ pub fn summarise(stats: &[GestureStats]) -> SessionPitchSummary {
 /// gestures runs on every core while the database writes the round before
 /// and reads the round after, and a day's raw samples never sit in memory
 /// at once.
-const ROUND: usize = 16;
+pub(crate) const ROUND: usize = 16;
 
 /// The session's per-segment summary (SESSION_SEGMENT_METADATA) of the
 /// per-node peaks stored for its fused gestures.
@@ -480,7 +493,7 @@ type Work<'a> = (
 );
 
 /// Stores one round's fused gestures; the failed ones are skipped.
-fn write_results(
+pub(crate) fn write_results(
     store: &mut Store,
     results: Vec<(Gesture, anyhow::Result<Fused>)>,
     fused: &mut Vec<FusedGesture>,
@@ -551,7 +564,7 @@ pub fn fuse_gestures(
         let mut loaded = Vec::new();
         for (s, body, g) in round.unwrap_or_default() {
             match load(store, g, s, body, models) {
-                Ok(l) => loaded.push(l),
+                Ok(l) => loaded.push((g.clone(), l)),
                 Err(e) => skipped.push(Skipped {
                     gesture: g.id,
                     reason: format!("{e:#}"),
@@ -574,8 +587,7 @@ pub fn fuse_gestures(
                 || {
                     std::mem::take(&mut loaded)
                         .into_par_iter()
-                        .map(|l| {
-                            let gesture = l.gesture.clone();
+                        .map(|(gesture, l)| {
                             let r = prepare(l).and_then(|p| fuse_one(&p, mode));
                             (gesture, r)
                         })
@@ -604,7 +616,18 @@ pub fn fuse_gestures(
         skipped.append(&mut load_skipped);
         Ok(())
     })?;
-    for s in &sessions {
+    summarise_sessions(store, &sessions)?;
+    skipped.sort_by_key(|s| s.gesture.0);
+    Ok(FuseOutput { fused, skipped })
+}
+
+/// Rebuilds each session's summaries (SESSION_METADATA and
+/// SESSION_SEGMENT_METADATA) from its stored per-gesture statistics.
+pub(crate) fn summarise_sessions(
+    store: &mut Store,
+    sessions: &[inkine_store::Session],
+) -> anyhow::Result<()> {
+    for s in sessions {
         let stats = store.pitch_stats(s.id)?;
         if !stats.is_empty() {
             store.replace_session_summary(s.id, &summarise(&stats))?;
@@ -612,8 +635,7 @@ pub fn fuse_gestures(
             store.replace_session_segment_summary(s.id, &segments)?;
         }
     }
-    skipped.sort_by_key(|s| s.gesture.0);
-    Ok(FuseOutput { fused, skipped })
+    Ok(())
 }
 
 /// [`fuse_gestures`] with a progress bar on a terminal; skipped gestures

@@ -80,7 +80,17 @@ pub fn import_files(
     progress: &mut dyn FnMut(u64, u64),
 ) -> anyhow::Result<Vec<FileResult>> {
     store.session(session)?;
-    let prepared = files
+    let prepared = prepare_files(files, params)?;
+    commit_files(store, session, &prepared, gesture_type, progress)
+}
+
+/// Decodes and frames every file, on every core; fails if any file cannot
+/// be read or holds no valid block.
+pub fn prepare_files(
+    files: &[PathBuf],
+    params: &FramingParams,
+) -> anyhow::Result<Vec<PreparedLog>> {
+    files
         .par_iter()
         .map(|path| {
             let log = prepare_log(path, params)?;
@@ -93,13 +103,24 @@ pub fn import_files(
             }
             Ok(log)
         })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+        .collect()
+}
+
+/// Writes prepared files into `session`, each in its own transaction, in
+/// order; one result per file.
+pub fn commit_files(
+    store: &mut Store,
+    session: SessionId,
+    prepared: &[PreparedLog],
+    gesture_type: GestureType,
+    progress: &mut dyn FnMut(u64, u64),
+) -> anyhow::Result<Vec<FileResult>> {
     let total: u64 = prepared.iter().map(|p| p.rows()).sum();
     // the import writer checks its parents: no per-row checks in between
     store.bulk(|store| {
         let mut results = Vec::new();
         let mut done_before = 0;
-        for log in &prepared {
+        for log in prepared {
             let outcome = store
                 .commit_log(session, log, gesture_type, &mut |n| {
                     progress(done_before + n, total)
@@ -160,34 +181,39 @@ pub fn run(db: &std::path::Path, a: &ImportArgs) -> anyhow::Result<()> {
         return json(&results);
     }
     for r in &results {
-        if r.already_imported {
-            println!(
-                "{}: already imported (import {}), nothing added",
-                r.file, r.import_id
-            );
-        } else {
-            println!(
-                "{}: import {}: {} gestures ({} new), {} samples stored, {} outside gestures, {} blocks lost",
-                r.file,
-                r.import_id,
-                r.gestures_framed,
-                r.gestures_new,
-                r.samples_stored,
-                r.samples_outside_gestures,
-                r.blocks_lost
-            );
-            // the damage, where it is: kept short for a badly damaged card
-            for d in r.damage.iter().take(MAX_DAMAGE_LINES) {
-                println!("  {}: lost {d}", r.file);
-            }
-            if r.damage.len() > MAX_DAMAGE_LINES {
-                println!(
-                    "  {}: ... and {} more damaged regions (see `inkine log inspect --issues`)",
-                    r.file,
-                    r.damage.len() - MAX_DAMAGE_LINES
-                );
-            }
-        }
+        print_result(r);
     }
     Ok(())
+}
+
+/// One file's import, as the text output shows it.
+pub(crate) fn print_result(r: &FileResult) {
+    if r.already_imported {
+        println!(
+            "{}: already imported (import {}), nothing added",
+            r.file, r.import_id
+        );
+    } else {
+        println!(
+            "{}: import {}: {} gestures ({} new), {} samples stored, {} outside gestures, {} blocks lost",
+            r.file,
+            r.import_id,
+            r.gestures_framed,
+            r.gestures_new,
+            r.samples_stored,
+            r.samples_outside_gestures,
+            r.blocks_lost
+        );
+        // the damage, where it is: kept short for a badly damaged card
+        for d in r.damage.iter().take(MAX_DAMAGE_LINES) {
+            println!("  {}: lost {d}", r.file);
+        }
+        if r.damage.len() > MAX_DAMAGE_LINES {
+            println!(
+                "  {}: ... and {} more damaged regions (see `inkine log inspect --issues`)",
+                r.file,
+                r.damage.len() - MAX_DAMAGE_LINES
+            );
+        }
+    }
 }

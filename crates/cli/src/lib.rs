@@ -22,6 +22,7 @@ mod orient;
 pub mod output;
 pub mod people;
 pub mod plot;
+pub mod process;
 mod rounds;
 pub mod simulate;
 pub mod stats;
@@ -42,6 +43,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Calibrate(a) => calibrate::run(&db, &a),
         Command::Orient(a) => orient::run(&a),
         Command::Export(a) => export::run(&db, &a),
+        Command::Process(a) => process::run(&db, &a),
         Command::Fuse(a) => fuse::run(&db, &a),
         Command::Stats(a) => stats::run(&db, &a),
         Command::Demo(a) => demo::run(&a),

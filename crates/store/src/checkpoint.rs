@@ -15,6 +15,14 @@ use std::sync::mpsc::{self, RecvTimeoutError, Sender};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
+/// The WAL size, in pages, past which the writer checkpoints after its own
+/// commits after all. The log restarts from its beginning only after a
+/// checkpoint that caught up with the writer; one on another core while the
+/// writer commits without pause (and the cores fuse) never does, and the
+/// log grew to the size of the day (1 GB), every frame a new page of the
+/// file. Beside a checkpointer that keeps up, it never triggers.
+pub(crate) const WRITER_CHECKPOINT_PAGES: u32 = 2048;
+
 /// How often the checkpointer looks for committed frames. An idle look costs
 /// a read of the WAL index; a busy one copies what the writer committed.
 const PERIOD: Duration = Duration::from_millis(20);

@@ -1,0 +1,345 @@
+//! `inkine process`: a session's cards through import, calibrate and fuse
+//! in one pass, with the results of `import`, `calibrate --session` and
+//! `fuse --session` run one after the other (tested table by table).
+//!
+//! What the pass saves is the database's work, the day's bottleneck: the
+//! cards' framed samples are decoded once and kept, so calibration and
+//! fusion start from them instead of reading them back; each gesture's
+//! nodes are calibrated and the gesture fused in the same round; and the
+//! database writes one round while the cores compute the next.
+
+use crate::args::{FusionModeArg, ProcessArgs};
+use crate::calibrate::{Calibrated, NodeResult, RawNode, node_models, write_round};
+use crate::fuse::{self, FuseOutput, FusedGesture, Loaded, Skipped};
+use crate::import::{FileResult, commit_files, framing_params, prepare_files};
+use crate::output::{json, progress};
+use crate::people::open;
+use anyhow::Context;
+use inkine_calib::NodeCalibration;
+use inkine_fusion::skeleton::{Handedness, Skeleton};
+use inkine_store::import::NodeSamples;
+use inkine_store::{
+    FramingParams, Gesture, GestureId, GestureType, PreparedLog, Session, SessionId, Store,
+};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::{Arc, mpsc};
+
+/// What `process` did.
+#[derive(Debug, Serialize)]
+pub struct ProcessOutput {
+    /// Each card's import.
+    pub imports: Vec<FileResult>,
+    /// Each node's calibration.
+    pub calibrated: Vec<NodeResult>,
+    /// The fusion.
+    pub fuse: FuseOutput,
+}
+
+/// The stages of the pass, for progress.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// Writing the cards' samples (sample rows).
+    Import,
+    /// Calibrating and fusing (gestures).
+    Fuse,
+}
+
+/// Where a gesture-node's raw samples come from.
+enum Source<'a> {
+    /// A card of this pass, as framed.
+    Framed(&'a NodeSamples),
+    /// The database (an import before this pass), read when its round comes.
+    Stored(GestureId),
+    /// The database, read beforehand (a database without a second connection).
+    Read(RawNode),
+}
+
+/// One gesture of the session, by number (a new gesture has no id until
+/// its import is written), with where each node's samples come from.
+struct Work<'a> {
+    number: u32,
+    nodes: Vec<(u8, Source<'a>)>,
+}
+
+/// A gesture-node's calibrated rows: (stream rows, low rows).
+type CalibratedRows = (
+    Vec<inkine_store::CalibSample>,
+    Vec<inkine_store::CalibSample>,
+);
+
+/// The session's skeleton, or why it has none.
+type Body = anyhow::Result<Arc<(Skeleton, Handedness)>>;
+
+/// One gesture's results: its nodes' calibrated rows, and the fusion.
+struct Done {
+    number: u32,
+    /// Its nodes' calibrated rows, as `calibrate` writes them.
+    calibrated: Vec<(u8, CalibratedRows)>,
+    /// The fusion, or why it failed.
+    fused: anyhow::Result<fuse::Fused>,
+}
+
+/// Rounds computed ahead of the writer at most: the cores calibrate and
+/// fuse while the cards are written, and memory stays bounded.
+const AHEAD: usize = 2;
+
+/// Imports `files` into `session`, then calibrates and fuses every gesture
+/// of the session (from the cards as decoded, and from the database what
+/// was imported before) and rebuilds its summaries. Every node needs a
+/// stored calibration; that is checked, like the files, before anything is
+/// written. A gesture that cannot be fused is skipped, as `fuse` does; one
+/// that cannot be calibrated stops the pass, as `calibrate` does (what was
+/// written stays: the imports, and the gestures before it).
+///
+/// The cores calibrate and fuse from the decoded cards while this thread
+/// writes them, then the results in gesture order, a few rounds behind.
+pub fn process_session(
+    store: &mut Store,
+    session: SessionId,
+    files: &[PathBuf],
+    params: &FramingParams,
+    gesture_type: GestureType,
+    mode: FusionModeArg,
+    progress: &mut dyn FnMut(Stage, u64, u64),
+) -> anyhow::Result<ProcessOutput> {
+    let session = store.session(session)?;
+    let prepared = prepare_files(files, params)?;
+    let mut reader = store.reader()?;
+    let work = plan(store, reader.is_some(), &session, &prepared)?;
+    let models = node_models(
+        store,
+        work.iter().flat_map(|w| w.nodes.iter().map(|&(n, _)| n)),
+    )?;
+    let models: BTreeMap<u8, Arc<NodeCalibration>> =
+        models.into_iter().map(|(n, m)| (n, Arc::new(m))).collect();
+    let body = fuse::skeleton_of(store, &session).map(Arc::new);
+    let total = work.len() as u64;
+    let (send, results) = mpsc::sync_channel::<anyhow::Result<Vec<Done>>>(AHEAD);
+    std::thread::scope(|scope| {
+        let (session, models, body, prepared) = (&session, &models, &body, &prepared);
+        scope.spawn(move || {
+            let mut work = work.into_iter();
+            loop {
+                let round: Vec<Work<'_>> = work.by_ref().take(fuse::ROUND).collect();
+                if round.is_empty() {
+                    break;
+                }
+                let done = compute_round(round, reader.as_mut(), session, models, body, mode);
+                // a closed channel: the writer stopped, and says why
+                if send.send(done).is_err() {
+                    break;
+                }
+            }
+        });
+        // the writers check their parents: no per-row checks in between
+        store.bulk(move |store| {
+            let imports = commit_files(store, session.id, prepared, gesture_type, &mut |d, t| {
+                progress(Stage::Import, d, t)
+            })?;
+            let gestures: BTreeMap<u32, Gesture> = store
+                .gestures(session.id)?
+                .into_iter()
+                .map(|g| (g.number, g))
+                .collect();
+            let mut node_results: BTreeMap<u8, NodeResult> = BTreeMap::new();
+            let (mut fused, mut skipped) = (Vec::<FusedGesture>::new(), Vec::<Skipped>::new());
+            let mut done = 0;
+            for round in results {
+                for d in round? {
+                    let g = gestures
+                        .get(&d.number)
+                        .with_context(|| format!("gesture {} was not imported", d.number))?;
+                    let (nodes, rows): (Vec<u8>, Calibrated) = d.calibrated.into_iter().unzip();
+                    let which: Vec<(GestureId, u8)> =
+                        nodes.into_iter().map(|n| (g.id, n)).collect();
+                    write_round(store, &which, rows, &mut node_results)?;
+                    fuse::write_results(
+                        store,
+                        vec![(g.clone(), d.fused)],
+                        &mut fused,
+                        &mut skipped,
+                    )?;
+                    done += 1;
+                    progress(Stage::Fuse, done, total);
+                }
+            }
+            fuse::summarise_sessions(store, std::slice::from_ref(session))?;
+            skipped.sort_by_key(|s| s.gesture.0);
+            Ok(ProcessOutput {
+                imports,
+                calibrated: node_results.into_values().collect(),
+                fuse: FuseOutput { fused, skipped },
+            })
+        })
+    })
+}
+
+/// The session's gestures by number, each node's samples from this pass's
+/// cards or, imported before, from the database. A card imported before
+/// (the same bytes) is read from the database too: its stored framing may
+/// not be this pass's. Without a second connection (a database in memory)
+/// the stored samples are read here.
+fn plan<'a>(
+    store: &Store,
+    has_reader: bool,
+    session: &Session,
+    prepared: &'a [PreparedLog],
+) -> anyhow::Result<Vec<Work<'a>>> {
+    let mut by_number: BTreeMap<u32, BTreeMap<u8, Source<'a>>> = BTreeMap::new();
+    for g in store.gestures(session.id)? {
+        for &n in &g.nodes {
+            let source = if has_reader {
+                Source::Stored(g.id)
+            } else {
+                Source::Read(RawNode::load(store, g.id, n)?)
+            };
+            by_number.entry(g.number).or_default().insert(n, source);
+        }
+    }
+    for log in prepared {
+        if store.import_by_hash(&log.sha256)?.is_some() {
+            continue;
+        }
+        for g in &log.gestures {
+            let nodes = by_number.entry(g.number).or_default();
+            for (&n, samples) in &g.nodes {
+                // a second source of one gesture-node is refused when written
+                nodes.entry(n).or_insert(Source::Framed(samples));
+            }
+        }
+    }
+    Ok(by_number
+        .into_iter()
+        .map(|(number, nodes)| Work {
+            number,
+            nodes: nodes.into_iter().collect(),
+        })
+        .collect())
+}
+
+/// Calibrates every node of a round's gestures and fuses each gesture, on
+/// every core; the stored samples are read first, on `reader`.
+fn compute_round(
+    round: Vec<Work<'_>>,
+    mut reader: Option<&mut Store>,
+    session: &Session,
+    models: &BTreeMap<u8, Arc<NodeCalibration>>,
+    body: &Body,
+    mode: FusionModeArg,
+) -> anyhow::Result<Vec<Done>> {
+    let mut raw: Vec<(u32, Vec<RawNode>)> = Vec::with_capacity(round.len());
+    for w in round {
+        let mut nodes = Vec::with_capacity(w.nodes.len());
+        for (n, source) in w.nodes {
+            nodes.push(match source {
+                Source::Framed(samples) => RawNode::from_framed(n, samples),
+                Source::Read(r) => r,
+                Source::Stored(id) => match reader.as_deref_mut() {
+                    Some(reader) => RawNode::load(reader, id, n)?,
+                    None => anyhow::bail!("gesture {id}: no connection to read node {n} on"),
+                },
+            });
+        }
+        raw.push((w.number, nodes));
+    }
+    raw.into_par_iter()
+        .map(|(number, nodes)| {
+            let calibrated = nodes
+                .iter()
+                .map(|r| Ok((r.node, r.calibrated(&models[&r.node])?)))
+                .collect::<anyhow::Result<_>>()
+                .with_context(|| format!("gesture number {number}"))?;
+            let fused = fuse_input(nodes, session, models, body)
+                .and_then(fuse::prepare)
+                .and_then(|p| fuse::fuse_one(&p, mode));
+            Ok(Done {
+                number,
+                calibrated,
+                fused,
+            })
+        })
+        .collect()
+}
+
+/// A gesture's raw nodes as fusion takes them: in chain order, with their
+/// models and the session's skeleton.
+fn fuse_input(
+    raw: Vec<RawNode>,
+    session: &Session,
+    models: &BTreeMap<u8, Arc<NodeCalibration>>,
+    body: &Body,
+) -> anyhow::Result<Loaded> {
+    let body = body.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?;
+    let present: Vec<u8> = raw.iter().map(|r| r.node).collect();
+    let chain = fuse::chain_nodes(&present, session)?;
+    let mut raw: BTreeMap<u8, RawNode> = raw.into_iter().map(|r| (r.node, r)).collect();
+    let nodes = chain
+        .into_iter()
+        .map(|(kind, segment, node)| {
+            let r = raw
+                .remove(&node)
+                .with_context(|| format!("no samples of node {node} ({segment})"))?;
+            Ok((kind, r, models[&node].clone()))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    Ok(Loaded {
+        skeleton: body.0.clone(),
+        handedness: body.1,
+        nodes,
+    })
+}
+
+/// `inkine process --session ID FILES...`
+pub fn run(db: &std::path::Path, a: &ProcessArgs) -> anyhow::Result<()> {
+    let i = &a.import;
+    let params = framing_params(i.pre_roll_s, i.max_len_s)?;
+    let mut store = open(db)?;
+    let bar = progress(0, "importing");
+    let mut stage = Stage::Import;
+    let out = process_session(
+        &mut store,
+        SessionId(i.session),
+        &i.files,
+        &params,
+        i.gesture_type,
+        a.mode,
+        &mut |s, done, total| {
+            if s != stage {
+                stage = s;
+                bar.set_message("calibrating and fusing");
+            }
+            bar.set_length(total);
+            bar.set_position(done);
+        },
+    )?;
+    bar.finish_and_clear();
+    if i.json {
+        return json(&out);
+    }
+    for r in &out.imports {
+        crate::import::print_result(r);
+    }
+    for r in &out.calibrated {
+        crate::calibrate::print_node_result(r);
+    }
+    for s in &out.fuse.skipped {
+        eprintln!("inkine: gesture {} skipped: {}", s.gesture, s.reason);
+    }
+    println!(
+        "{} gestures fused ({}), {} skipped",
+        out.fuse.fused.len(),
+        a.mode.as_str(),
+        out.fuse.skipped.len()
+    );
+    let rows: Vec<_> = out
+        .fuse
+        .fused
+        .iter()
+        .map(|f| (f.session, f.number, f.gesture, &f.stats))
+        .collect();
+    fuse::print_table(&rows);
+    Ok(())
+}

@@ -1,0 +1,153 @@
+//! `inkine process` against `import`, `calibrate` and `fuse` run one after
+//! the other on the same simulated cards: every table the same, row for
+//! row; run again, the same still; and a node without a model refused
+//! before anything is written.
+
+mod common;
+
+use common::*;
+use std::path::{Path, PathBuf};
+
+/// A database with the simulated pitcher, the models of `models` of the
+/// five nodes, and a session placing them; returns (db, session id).
+fn ready(dir: &Path, name: &str, cards: &Path, models: &[u8]) -> (PathBuf, String) {
+    let db = dir.join(name);
+    ok(&db, &["init"]);
+    ok(&db, &player_add("Sim", "Pitcher", "1.85", "90", &[]));
+    for n in 1..=5u8 {
+        ok(&db, &["node", "add", &n.to_string()]);
+    }
+    for n in models {
+        let model = cards.join(format!("node{n}-calibration.json"));
+        let model = model.to_str().unwrap();
+        ok(&db, &["node", "calibrate", &n.to_string(), "--model", model]);
+    }
+    let session = ok(&db, &session_add("1", "2026-12-14", "sim", &SIM_NODES));
+    (db, session.trim().to_string())
+}
+
+/// `text` with every UTC timestamp (`YYYY-MM-DDTHH:MM:SSZ`, when a row was
+/// written) replaced by `<time>`.
+fn without_times(text: &str) -> String {
+    let bytes = text.as_bytes();
+    let is_time = |w: &[u8]| {
+        w.len() == 20
+            && w.iter().enumerate().all(|(i, &c)| match i {
+                4 | 7 => c == b'-',
+                10 => c == b'T',
+                13 | 16 => c == b':',
+                19 => c == b'Z',
+                _ => c.is_ascii_digit(),
+            })
+    };
+    let (mut out, mut i) = (String::new(), 0);
+    while i < bytes.len() {
+        if bytes.get(i..i + 20).is_some_and(is_time) {
+            out.push_str("<time>");
+            i += 20;
+        } else {
+            let c = text[i..].chars().next().unwrap_or_default();
+            out.push(c);
+            i += c.len_utf8();
+        }
+    }
+    out
+}
+
+/// Every table of `db` as `inkine export --table` writes it, without the
+/// times its rows were written.
+fn tables(db: &Path) -> Vec<(String, String)> {
+    counts(db)
+        .into_iter()
+        .map(|(table, _)| {
+            let csv = ok(db, &["export", "--table", &table]);
+            (table, without_times(&csv))
+        })
+        .collect()
+}
+
+#[test]
+fn process_writes_what_import_calibrate_and_fuse_write() {
+    let dir = tempfile::tempdir().unwrap();
+    let cards = dir.path().join("cards");
+    let scratch = dir.path().join("scratch.db");
+    let out = json(
+        &scratch,
+        &[
+            "sim",
+            "--out",
+            cards.to_str().unwrap(),
+            "--gestures",
+            "2",
+            "--no-truth",
+            "--json",
+        ],
+    );
+    let images: Vec<String> = out["cards"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["file"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(images.len(), 5);
+    let all = [1, 2, 3, 4, 5];
+
+    let (steps, session) = ready(dir.path(), "steps.db", &cards, &all);
+    let mut import = vec!["import", "--session", &session];
+    import.extend(images.iter().map(String::as_str));
+    ok(&steps, &import);
+    ok(&steps, &["calibrate", "--session", &session]);
+    ok(&steps, &["fuse", "--session", &session]);
+
+    let (one, session) = ready(dir.path(), "one.db", &cards, &all);
+    let mut process = vec!["process", "--session", &session];
+    process.extend(images.iter().map(String::as_str));
+    let printed = ok(&one, &process);
+    assert!(printed.contains("2 gestures fused"), "{printed}");
+
+    let expected = tables(&steps);
+    assert!(
+        expected
+            .iter()
+            .any(|(t, csv)| t == "GESTURE_PHYSICS" && csv.lines().count() > 1000),
+        "the steps fused"
+    );
+    let got = tables(&one);
+    assert_eq!(got.len(), expected.len());
+    for ((table, want), (_, have)) in expected.iter().zip(&got) {
+        assert!(want == have, "{table} differs");
+    }
+
+    // again: the cards are known, the session calibrated and fused anew
+    // (the statistics rows replaced, under new sequence ids)
+    let again = ok(&one, &process);
+    assert!(again.contains("already imported"), "{again}");
+    for ((table, want), (_, have)) in expected.iter().zip(&tables(&one)) {
+        if table.ends_with("METADATA") {
+            assert_eq!(want.lines().count(), have.lines().count(), "{table}");
+        } else {
+            assert!(want == have, "{table} differs after a second pass");
+        }
+    }
+}
+
+#[test]
+fn process_refuses_a_node_without_a_model_before_writing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cards = dir.path().join("cards");
+    let scratch = dir.path().join("scratch.db");
+    let out = sim_one_pitch(&scratch, &cards, &[]);
+    let (db, session) = ready(dir.path(), "t.db", &cards, &[1, 2, 3, 4]);
+    let mut args = vec!["process", "--session", &session];
+    let images: Vec<&str> = out["cards"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["file"].as_str().unwrap())
+        .collect();
+    args.extend(images);
+    let e = fails(&db, &args);
+    assert!(e.contains("node 5 has no calibration"), "{e}");
+    assert_eq!(count(&db, "IMPORTED_FILE"), 0);
+    assert_eq!(count(&db, "RAW_GESTURE_DATA"), 0);
+}
