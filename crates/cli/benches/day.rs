@@ -1,6 +1,7 @@
 //! A day of SD cards: `import` + `calibrate` + `fuse` + `stats` on a
 //! simulated day (5 nodes × 2 h with 100 pitches), through the same library
-//! functions the `inkine` subcommands run, into a database file on disk.
+//! functions the `inkine` subcommands run, into a database file on disk;
+//! and the same day through `process` (the three in one pass) + `stats`.
 //!
 //! The day is simulated once per bench run, outside every timed loop: one
 //! `inkine-sim` scenario of 100 pitches with about 70 s of rest between
@@ -20,7 +21,7 @@
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use inkine_cli::args::{FusionModeArg, SimArgs};
-use inkine_cli::{calibrate, fuse, import, simulate, stats};
+use inkine_cli::{calibrate, fuse, import, process, simulate, stats};
 use inkine_sim::scenario::Scenario;
 use inkine_store::{
     FramingParams, GestureType, Hand, NewPlayer, NewSession, NodePlacement, PlayerType, SessionId,
@@ -222,6 +223,22 @@ fn run_fuse(day: &Day, store: &mut Store, mode: FusionModeArg) -> usize {
     out.fused.len()
 }
 
+/// `inkine process`: the three stages in one pass.
+fn run_process(day: &Day, store: &mut Store) -> usize {
+    let out = process::process_session(
+        store,
+        day.session,
+        &day.cards,
+        &FramingParams::default(),
+        GestureType::Pitch,
+        FusionModeArg::Direct,
+        &mut |_, _, _| {},
+    )
+    .expect("process");
+    assert!(out.fuse.fused.len() + 5 >= day.pitches);
+    out.fuse.fused.len()
+}
+
 fn run_stats(day: &Day, store: &Store) -> usize {
     let s = stats::collect(store, Some(day.session)).expect("stats");
     assert!(s[0].summary.is_some() && !s[0].segments.is_empty());
@@ -265,6 +282,15 @@ fn snapshots(day: &Day) -> (PathBuf, PathBuf, PathBuf) {
         s(t_stats),
         s(t_import + t_calibrate + t_fuse + t_stats)
     );
+    let t = Instant::now();
+    let mut store = Store::open(copy_db(&day.template, &day.root.join("work.db"))).expect("open");
+    run_process(day, &mut store);
+    run_stats(day, &store);
+    drop(store);
+    eprintln!(
+        "day, one pass of `process` + stats: {:.2} s",
+        s(t.elapsed())
+    );
     (imported, calibrated, fused)
 }
 
@@ -290,6 +316,16 @@ fn bench_day(c: &mut Criterion) {
                 run_import(&day, &mut store);
                 run_calibrate(&day, &mut store);
                 run_fuse(&day, &mut store, FusionModeArg::Direct);
+                run_stats(&day, &store)
+            },
+            BatchSize::PerIteration,
+        )
+    });
+    group.bench_function("process + stats", |b| {
+        b.iter_batched(
+            || fresh(&day.template),
+            |mut store| {
+                run_process(&day, &mut store);
                 run_stats(&day, &store)
             },
             BatchSize::PerIteration,
