@@ -20,7 +20,10 @@ fn ready(dir: &Path, name: &str, cards: &Path, models: &[u8]) -> (PathBuf, Strin
     for n in models {
         let model = cards.join(format!("node{n}-calibration.json"));
         let model = model.to_str().unwrap();
-        ok(&db, &["node", "calibrate", &n.to_string(), "--model", model]);
+        ok(
+            &db,
+            &["node", "calibrate", &n.to_string(), "--model", model],
+        );
     }
     let session = ok(&db, &session_add("1", "2026-12-14", "sim", &SIM_NODES));
     (db, session.trim().to_string())
