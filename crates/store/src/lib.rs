@@ -82,9 +82,11 @@ impl Store {
         let mut store = Self::setup(conn, schema::SCHEMA_VERSION)?;
         store.checkpointer = checkpoint::Checkpointer::start(path.as_ref());
         if store.checkpointer.is_some() {
-            store
-                .conn
-                .pragma_update(None, "wal_autocheckpoint", checkpoint::WRITER_CHECKPOINT_PAGES)?;
+            store.conn.pragma_update(
+                None,
+                "wal_autocheckpoint",
+                checkpoint::WRITER_CHECKPOINT_PAGES,
+            )?;
         }
         Ok(store)
     }
