@@ -243,10 +243,20 @@ impl RawNode {
         cal: &NodeCalibration,
     ) -> anyhow::Result<(Vec<CalibSample>, Vec<CalibSample>)> {
         let (stream, times) = self.stream(cal)?;
+        Ok(self.calibrated_rows(cal, &stream, &times))
+    }
+
+    /// [`RawNode::calibrated`] from the stream [`RawNode::stream`] gave.
+    pub fn calibrated_rows(
+        &self,
+        cal: &NodeCalibration,
+        stream: &inkine_calib::NodeStream,
+        times: &[f64],
+    ) -> (Vec<CalibSample>, Vec<CalibSample>) {
         let rows = stream
             .samples
             .iter()
-            .zip(&times)
+            .zip(times)
             .map(|(s, &base_time_s)| CalibSample {
                 base_time_s,
                 acc_m_s2: s.specific_force_m_s2.into(),
@@ -272,7 +282,7 @@ impl RawNode {
                 }
             })
             .collect();
-        Ok((rows, low_rows))
+        (rows, low_rows)
     }
 }
 

@@ -206,20 +206,37 @@ fn load(
 /// orientations, all on one 1 kHz base-station grid. Pure computation.
 pub(crate) fn prepare(loaded: Loaded) -> anyhow::Result<Prepared> {
     let Loaded {
-        mut skeleton,
+        skeleton,
         handedness,
         nodes: raw,
     } = loaded;
+    let calibrated = raw
+        .iter()
+        .map(|(kind, raw, model)| Ok((*kind, raw.node, raw.stream(model)?)))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    drop(raw);
+    prepare_streams(skeleton, handedness, calibrated)
+}
+
+/// A node's calibrated 1 kHz stream and the base-station time of each of
+/// its samples, s ([`RawNode::stream`]).
+pub(crate) type TimedStream = (inkine_calib::NodeStream, Vec<f64>);
+
+/// [`prepare`] from the nodes' calibrated streams, in chain order with
+/// their segment and node. Pure computation.
+pub(crate) fn prepare_streams(
+    mut skeleton: Skeleton,
+    handedness: Handedness,
+    calibrated: Vec<(SegmentKind, u8, TimedStream)>,
+) -> anyhow::Result<Prepared> {
     let mut streams = Vec::new();
     let mut nodes = Vec::new();
-    for (kind, raw, model) in &raw {
-        let node = raw.node;
-        let (stream, times) = raw.stream(model)?;
+    for (kind, node, (stream, times)) in calibrated {
         if stream.samples.len() < 100 {
             anyhow::bail!("node {node}: only {} samples", stream.samples.len());
         }
         let i = skeleton
-            .index_of(*kind)
+            .index_of(kind)
             .ok_or_else(|| anyhow!("skeleton without {}", kind.name()))?;
         // The nodes' axes as worn are the segment's ISB axes (X anterior,
         // Y proximal, Z right), then the node's measured mounting.
@@ -229,7 +246,6 @@ pub(crate) fn prepare(loaded: Loaded) -> anyhow::Result<Prepared> {
         streams.push((stream, times));
         nodes.push(node);
     }
-    drop(raw);
     // one grid on base-station time, where every node has samples
     let t0 = streams
         .iter()

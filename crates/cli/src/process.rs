@@ -10,7 +10,7 @@
 
 use crate::args::{FusionModeArg, ProcessArgs};
 use crate::calibrate::{Calibrated, NodeResult, RawNode, node_models, write_round};
-use crate::fuse::{self, FuseOutput, FusedGesture, Loaded, Skipped};
+use crate::fuse::{self, FuseOutput, FusedGesture, Skipped};
 use crate::import::{FileResult, commit_files, framing_params, prepare_files};
 use crate::output::{json, progress};
 use crate::people::open;
@@ -25,7 +25,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::{Arc, mpsc};
+use std::sync::mpsc;
 
 /// What `process` did.
 #[derive(Debug, Serialize)]
@@ -71,7 +71,7 @@ type CalibratedRows = (
 );
 
 /// The session's skeleton, or why it has none.
-type Body = anyhow::Result<Arc<(Skeleton, Handedness)>>;
+type Body = anyhow::Result<(Skeleton, Handedness)>;
 
 /// One gesture's results: its nodes' calibrated rows, and the fusion.
 struct Done {
@@ -113,9 +113,7 @@ pub fn process_session(
         store,
         work.iter().flat_map(|w| w.nodes.iter().map(|&(n, _)| n)),
     )?;
-    let models: BTreeMap<u8, Arc<NodeCalibration>> =
-        models.into_iter().map(|(n, m)| (n, Arc::new(m))).collect();
-    let body = fuse::skeleton_of(store, &session).map(Arc::new);
+    let body = fuse::skeleton_of(store, &session);
     let total = work.len() as u64;
     let (send, results) = mpsc::sync_channel::<anyhow::Result<Vec<Done>>>(AHEAD);
     std::thread::scope(|scope| {
@@ -226,7 +224,7 @@ fn compute_round(
     round: Vec<Work<'_>>,
     mut reader: Option<&mut Store>,
     session: &Session,
-    models: &BTreeMap<u8, Arc<NodeCalibration>>,
+    models: &BTreeMap<u8, NodeCalibration>,
     body: &Body,
     mode: FusionModeArg,
 ) -> anyhow::Result<Vec<Done>> {
@@ -247,14 +245,25 @@ fn compute_round(
     }
     raw.into_par_iter()
         .map(|(number, nodes)| {
-            let calibrated = nodes
+            // each node's stream once, for its calibrated rows and the fusion
+            let streams = nodes
                 .iter()
-                .map(|r| Ok((r.node, r.calibrated(&models[&r.node])?)))
-                .collect::<anyhow::Result<_>>()
+                .map(|r| {
+                    let model = &models[&r.node];
+                    let stream = r.stream(model)?;
+                    let rows = r.calibrated_rows(model, &stream.0, &stream.1);
+                    Ok((r.node, rows, stream))
+                })
+                .collect::<anyhow::Result<Vec<_>>>()
                 .with_context(|| format!("gesture number {number}"))?;
-            let fused = fuse_input(nodes, session, models, body)
-                .and_then(fuse::prepare)
-                .and_then(|p| fuse::fuse_one(&p, mode));
+            drop(nodes);
+            let mut calibrated = Vec::with_capacity(streams.len());
+            let mut timed = BTreeMap::new();
+            for (node, rows, stream) in streams {
+                calibrated.push((node, rows));
+                timed.insert(node, stream);
+            }
+            let fused = fuse_input(timed, session, body).and_then(|p| fuse::fuse_one(&p, mode));
             Ok(Done {
                 number,
                 calibrated,
@@ -264,32 +273,25 @@ fn compute_round(
         .collect()
 }
 
-/// A gesture's raw nodes as fusion takes them: in chain order, with their
-/// models and the session's skeleton.
+/// A gesture's calibrated streams put in chain order, with their segments,
+/// on the session's skeleton, ready to fuse.
 fn fuse_input(
-    raw: Vec<RawNode>,
+    mut streams: BTreeMap<u8, fuse::TimedStream>,
     session: &Session,
-    models: &BTreeMap<u8, Arc<NodeCalibration>>,
     body: &Body,
-) -> anyhow::Result<Loaded> {
+) -> anyhow::Result<fuse::Prepared> {
     let body = body.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?;
-    let present: Vec<u8> = raw.iter().map(|r| r.node).collect();
-    let chain = fuse::chain_nodes(&present, session)?;
-    let mut raw: BTreeMap<u8, RawNode> = raw.into_iter().map(|r| (r.node, r)).collect();
-    let nodes = chain
+    let present: Vec<u8> = streams.keys().copied().collect();
+    let chain = fuse::chain_nodes(&present, session)?
         .into_iter()
         .map(|(kind, segment, node)| {
-            let r = raw
+            let s = streams
                 .remove(&node)
                 .with_context(|| format!("no samples of node {node} ({segment})"))?;
-            Ok((kind, r, models[&node].clone()))
+            Ok((kind, node, s))
         })
         .collect::<anyhow::Result<_>>()?;
-    Ok(Loaded {
-        skeleton: body.0.clone(),
-        handedness: body.1,
-        nodes,
-    })
+    fuse::prepare_streams(body.0.clone(), body.1, chain)
 }
 
 /// `inkine process --session ID FILES...`
