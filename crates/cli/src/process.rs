@@ -115,9 +115,19 @@ pub fn process_session(
     )?;
     let body = fuse::skeleton_of(store, &session);
     let total = work.len() as u64;
+    // The writer is the pass's bottleneck: computing on every core starved it
+    // of one, so the computation leaves it one (on one core, it takes turns).
+    let compute = match std::thread::available_parallelism().map_or(1, |n| n.get()) {
+        n if n > 1 => rayon::ThreadPoolBuilder::new()
+            .num_threads(n - 1)
+            .build()
+            .ok(),
+        _ => None,
+    };
     let (send, results) = mpsc::sync_channel::<anyhow::Result<Vec<Done>>>(AHEAD);
     std::thread::scope(|scope| {
-        let (session, models, body, prepared) = (&session, &models, &body, &prepared);
+        let (session, models, body, prepared, compute) =
+            (&session, &models, &body, &prepared, &compute);
         scope.spawn(move || {
             let mut work = work.into_iter();
             loop {
@@ -125,7 +135,12 @@ pub fn process_session(
                 if round.is_empty() {
                     break;
                 }
-                let done = compute_round(round, reader.as_mut(), session, models, body, mode);
+                let done = match &compute {
+                    Some(pool) => pool.install(|| {
+                        compute_round(round, reader.as_mut(), session, models, body, mode)
+                    }),
+                    None => compute_round(round, reader.as_mut(), session, models, body, mode),
+                };
                 // a closed channel: the writer stopped, and says why
                 if send.send(done).is_err() {
                     break;
