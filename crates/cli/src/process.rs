@@ -92,7 +92,7 @@ const AHEAD: usize = 2;
 /// stored calibration; that is checked, like the files, before anything is
 /// written. A gesture that cannot be fused is skipped, as `fuse` does; one
 /// that cannot be calibrated stops the pass, as `calibrate` does (what was
-/// written stays: the imports, and the gestures before it).
+/// written stays: the imports, and the rounds of gestures before it).
 ///
 /// The cores calibrate and fuse from the decoded cards while this thread
 /// writes them, then the results in gesture order, a few rounds behind.
@@ -109,6 +109,12 @@ pub fn process_session(
     let prepared = prepare_files(files, params)?;
     let mut reader = store.reader()?;
     let work = plan(store, reader.is_some(), &session, &prepared)?;
+    let reads = work
+        .iter()
+        .any(|w| w.nodes.iter().any(|(_, s)| matches!(s, Source::Stored(_))));
+    if !reads {
+        reader = None;
+    }
     let models = node_models(
         store,
         work.iter().flat_map(|w| w.nodes.iter().map(|&(n, _)| n)),
@@ -125,69 +131,82 @@ pub fn process_session(
         _ => None,
     };
     let (send, results) = mpsc::sync_channel::<anyhow::Result<Vec<Done>>>(AHEAD);
-    std::thread::scope(|scope| {
-        let (session, models, body, prepared, compute) =
-            (&session, &models, &body, &prepared, &compute);
-        scope.spawn(move || {
-            let mut work = work.into_iter();
-            loop {
-                let round: Vec<Work<'_>> = work.by_ref().take(fuse::ROUND).collect();
-                if round.is_empty() {
-                    break;
+    let job = |store: &mut Store| {
+        std::thread::scope(|scope| {
+            let (session, models, body, prepared, compute) =
+                (&session, &models, &body, &prepared, &compute);
+            scope.spawn(move || {
+                let mut work = work.into_iter();
+                loop {
+                    let round: Vec<Work<'_>> = work.by_ref().take(fuse::ROUND).collect();
+                    if round.is_empty() {
+                        break;
+                    }
+                    let done = match &compute {
+                        Some(pool) => pool.install(|| {
+                            compute_round(round, reader.as_mut(), session, models, body, mode)
+                        }),
+                        None => compute_round(round, reader.as_mut(), session, models, body, mode),
+                    };
+                    // a closed channel: the writer stopped, and says why
+                    if send.send(done).is_err() {
+                        break;
+                    }
                 }
-                let done = match &compute {
-                    Some(pool) => pool.install(|| {
-                        compute_round(round, reader.as_mut(), session, models, body, mode)
-                    }),
-                    None => compute_round(round, reader.as_mut(), session, models, body, mode),
-                };
-                // a closed channel: the writer stopped, and says why
-                if send.send(done).is_err() {
-                    break;
-                }
-            }
-        });
-        // the writers check their parents: no per-row checks in between
-        store.bulk(move |store| {
-            let imports = commit_files(store, session.id, prepared, gesture_type, &mut |d, t| {
-                progress(Stage::Import, d, t)
-            })?;
-            let gestures: BTreeMap<u32, Gesture> = store
-                .gestures(session.id)?
-                .into_iter()
-                .map(|g| (g.number, g))
-                .collect();
-            let mut node_results: BTreeMap<u8, NodeResult> = BTreeMap::new();
-            let (mut fused, mut skipped) = (Vec::<FusedGesture>::new(), Vec::<Skipped>::new());
-            let mut done = 0;
-            for round in results {
-                for d in round? {
-                    let g = gestures
-                        .get(&d.number)
-                        .with_context(|| format!("gesture {} was not imported", d.number))?;
-                    let (nodes, rows): (Vec<u8>, Calibrated) = d.calibrated.into_iter().unzip();
-                    let which: Vec<(GestureId, u8)> =
-                        nodes.into_iter().map(|n| (g.id, n)).collect();
-                    write_round(store, &which, rows, &mut node_results)?;
-                    fuse::write_results(
-                        store,
-                        vec![(g.clone(), d.fused)],
-                        &mut fused,
-                        &mut skipped,
-                    )?;
-                    done += 1;
+            });
+            // the writers check their parents: no per-row checks in between
+            store.bulk(move |store| {
+                let imports =
+                    commit_files(store, session.id, prepared, gesture_type, &mut |d, t| {
+                        progress(Stage::Import, d, t)
+                    })?;
+                let gestures: BTreeMap<u32, Gesture> = store
+                    .gestures(session.id)?
+                    .into_iter()
+                    .map(|g| (g.number, g))
+                    .collect();
+                let mut node_results: BTreeMap<u8, NodeResult> = BTreeMap::new();
+                let (mut fused, mut skipped) = (Vec::<FusedGesture>::new(), Vec::<Skipped>::new());
+                let mut done = 0;
+                for round in results {
+                    let round = round?;
+                    let n = round.len() as u64;
+                    // a round in one transaction: a commit is an fsync or two
+                    store.batch(|store| -> anyhow::Result<()> {
+                        for d in round {
+                            let g = gestures.get(&d.number).with_context(|| {
+                                format!("gesture {} was not imported", d.number)
+                            })?;
+                            let (nodes, rows): (Vec<u8>, Calibrated) =
+                                d.calibrated.into_iter().unzip();
+                            let which: Vec<(GestureId, u8)> =
+                                nodes.into_iter().map(|n| (g.id, n)).collect();
+                            write_round(store, &which, rows, &mut node_results)?;
+                            fuse::write_results(
+                                store,
+                                vec![(g.clone(), d.fused)],
+                                &mut fused,
+                                &mut skipped,
+                            )?;
+                        }
+                        Ok(())
+                    })?;
+                    done += n;
                     progress(Stage::Fuse, done, total);
                 }
-            }
-            fuse::summarise_sessions(store, std::slice::from_ref(session))?;
-            skipped.sort_by_key(|s| s.gesture.0);
-            Ok(ProcessOutput {
-                imports,
-                calibrated: node_results.into_values().collect(),
-                fuse: FuseOutput { fused, skipped },
+                fuse::summarise_sessions(store, std::slice::from_ref(session))?;
+                skipped.sort_by_key(|s| s.gesture.0);
+                Ok(ProcessOutput {
+                    imports,
+                    calibrated: node_results.into_values().collect(),
+                    fuse: FuseOutput { fused, skipped },
+                })
             })
         })
-    })
+    };
+    // Nothing is read back when every sample comes from the cards: the file
+    // is the writer's alone, and each page is written once.
+    if reads { job(store) } else { store.alone(job) }
 }
 
 /// The session's gestures by number, each node's samples from this pass's

@@ -32,7 +32,7 @@ pub(crate) const BATCH_ROWS: usize = 256;
 /// statements. `table` and `columns` are the caller's constants, never
 /// data.
 pub(crate) fn insert_rows<'a, const C: usize>(
-    tx: &rusqlite::Transaction<'_>,
+    tx: &rusqlite::Connection,
     table: &str,
     columns: &str,
     rows: impl Iterator<Item = [Cell<'a>; C]>,

@@ -83,7 +83,8 @@ impl Store {
         stream: &[CalibSample],
         low: &[CalibSample],
     ) -> Result<()> {
-        let tx = self.conn.transaction()?;
+        // a savepoint: its own transaction, or part of a `Store::batch`
+        let tx = self.conn.savepoint()?;
         for (table, rows) in [(CalibTable::Stream, stream), (CalibTable::Low, low)] {
             let name = table.name();
             tx.execute(

@@ -53,6 +53,9 @@ fn bulk_cache(conn: &Connection) -> rusqlite::Result<()> {
     conn.pragma_update(None, "mmap_size", 1_i64 << 30)
 }
 
+/// How long a connection waits for another's lock before giving up.
+const BUSY_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
+
 /// An open inkine database.
 pub struct Store {
     /// Dropped first: its thread stops before the writer's connection
@@ -105,7 +108,7 @@ impl Store {
             rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX,
         )?;
         bulk_cache(&conn)?;
-        conn.busy_timeout(std::time::Duration::from_secs(10))?;
+        conn.busy_timeout(BUSY_TIMEOUT)?;
         // the schema is this store's, migrated when it opened
         Ok(Some(Self {
             checkpointer: None,
@@ -121,7 +124,7 @@ impl Store {
 
     fn setup(conn: Connection, target: u32) -> Result<Self> {
         conn.pragma_update(None, "foreign_keys", "ON")?;
-        conn.busy_timeout(std::time::Duration::from_secs(10))?;
+        conn.busy_timeout(BUSY_TIMEOUT)?;
         let mut store = Self {
             checkpointer: None,
             conn,
@@ -144,6 +147,73 @@ impl Store {
         work: impl FnOnce(&mut Store) -> std::result::Result<T, E>,
     ) -> std::result::Result<T, E> {
         bulk::with_parents_checked(self, work)
+    }
+
+    /// Runs `work` in one transaction: the sample and results writers
+    /// inside it (`replace_calibrated`, `replace_physics`, `replace_poses`)
+    /// become savepoints of it, and all of it commits together, or none of
+    /// it if `work` fails. For a bulk job that stores many small results:
+    /// every commit is an fsync or two.
+    pub fn batch<T, E: From<StoreError>>(
+        &mut self,
+        work: impl FnOnce(&mut Store) -> std::result::Result<T, E>,
+    ) -> std::result::Result<T, E> {
+        let sql = |e: rusqlite::Error| E::from(e.into());
+        self.conn.execute_batch("BEGIN").map_err(sql)?;
+        match work(self) {
+            Ok(v) => {
+                self.conn.execute_batch("COMMIT").map_err(sql)?;
+                Ok(v)
+            }
+            Err(e) => {
+                // the failure is `work`'s; a failed rollback leaves nothing to add
+                let _ = self.conn.execute_batch("ROLLBACK");
+                Err(e)
+            }
+        }
+    }
+
+    /// Runs `work` with the database file to this connection alone, for a
+    /// job that holds what it writes in memory and reads nothing back
+    /// (`inkine process`): SQLite's rollback journal stands in for the WAL
+    /// meanwhile, so a new page is written once, not to the WAL and again
+    /// by its checkpoint. A process killed meanwhile still leaves every
+    /// transaction whole or undone (the journal is rolled back at the next
+    /// open). Readers would wait while it commits, so hold no
+    /// [`Store::reader`] across it; each commit is a pair of fsyncs, so
+    /// write in few transactions ([`Store::batch`]). Where the switch is
+    /// refused (another connection has the file open) or the database is
+    /// in memory, `work` runs with the WAL as usual; the WAL and its
+    /// checkpointer are back when it returns.
+    pub fn alone<T, E: From<StoreError>>(
+        &mut self,
+        work: impl FnOnce(&mut Store) -> std::result::Result<T, E>,
+    ) -> std::result::Result<T, E> {
+        let path = match self.conn.path() {
+            Some(p) if !p.is_empty() => std::path::PathBuf::from(p),
+            _ => return work(self),
+        };
+        // stops its thread and closes its connection
+        self.checkpointer = None;
+        let mode = |store: &Store, mode: &str| {
+            store
+                .conn
+                .pragma_update_and_check(None, "journal_mode", mode, |r| r.get::<_, String>(0))
+                .is_ok_and(|now| now.eq_ignore_ascii_case(mode))
+        };
+        // a file another connection holds is refused at once, not after the wait
+        let switched =
+            self.conn.busy_timeout(std::time::Duration::ZERO).is_ok() && mode(self, "delete");
+        let _ = self.conn.busy_timeout(BUSY_TIMEOUT);
+        if !switched {
+            self.checkpointer = checkpoint::Checkpointer::start(&path);
+        }
+        let result = work(self);
+        // refused, the file stays in rollback mode until the next open sets the WAL
+        if switched && mode(self, "wal") {
+            self.checkpointer = checkpoint::Checkpointer::start(&path);
+        }
+        result
     }
 
     /// The schema version of the open database.
@@ -419,6 +489,99 @@ mod tests {
             )
             .unwrap();
         assert_eq!(left, 0);
+    }
+
+    /// A player, a session, gesture 9 and node 3, for the writers' tests.
+    fn one_gesture(store: &Store) {
+        store
+            .conn
+            .execute_batch(
+                "INSERT INTO PLAYER_INFO (PLAYER_SEQ_ID, FIRST_NAME, LAST_NAME, PLAYER_TYPE,
+                    HEIGHT_M, MASS_KG, BATTING_HAND, PITCHING_HAND)
+                 VALUES (1, 'A', 'B', 'pitcher', 1.8, 80, 'right', 'right');
+                 INSERT INTO PLAYER_SESSIONS VALUES (1, 1, '2026-12-15', 's');
+                 INSERT INTO PLAYER_GESTURES (PLAYER_GESTURES_SEQ_ID, PLAYER_SESSIONS_SEQ_ID,
+                    GESTURE_NUMBER, GESTURE_TYPE, SOURCE_FILE_NAME, FRAMING, START_BASE_S,
+                    END_BASE_S) VALUES (9, 1, 1, 'pitch', 'card', 'marker', 0, 1);
+                 INSERT INTO NODE_DATA (NODE_ID) VALUES (3);",
+            )
+            .unwrap();
+    }
+
+    #[test]
+    fn a_batch_commits_its_writes_together_or_not_at_all() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut store = Store::open(dir.path().join("b.db")).unwrap();
+        one_gesture(&store);
+        let rows = vec![
+            CalibSample {
+                base_time_s: 0.5,
+                acc_m_s2: [0.0, 9.81, 0.0],
+                gyro_rad_s: [0.1, 0.2, 0.3],
+                flags: 0,
+            };
+            3
+        ];
+        let g = model::GestureId(9);
+        let stored = |s: &Store| s.calibrated_count(g, 3, CalibTable::Stream).unwrap();
+        let failed: Result<()> = store.bulk(|s| {
+            s.batch(|s| {
+                s.replace_calibrated(g, 3, &rows, &[])?;
+                assert_eq!(stored(s), 3, "the batch sees its own writes");
+                Err(StoreError::NotFound {
+                    what: "test",
+                    id: 0,
+                })
+            })
+        });
+        assert!(failed.is_err());
+        assert_eq!(stored(&store), 0, "a failed batch leaves nothing");
+        store
+            .bulk(|s| s.batch(|s| s.replace_calibrated(g, 3, &rows, &rows[..1])))
+            .unwrap();
+        assert_eq!(stored(&store), 3);
+        assert_eq!(store.calibrated_count(g, 3, CalibTable::Low).unwrap(), 1);
+    }
+
+    #[test]
+    fn alone_writes_without_the_wal_and_gives_it_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut store = Store::open(dir.path().join("a.db")).unwrap();
+        let mode = |s: &Store| -> String {
+            s.conn
+                .pragma_query_value(None, "journal_mode", |r| r.get(0))
+                .unwrap()
+        };
+        store
+            .alone(|s| -> Result<()> {
+                assert_eq!(mode(s), "delete");
+                assert!(s.checkpointer.is_none());
+                s.upsert_node(4, 1, "")
+            })
+            .unwrap();
+        assert_eq!(mode(&store), "wal");
+        assert!(store.checkpointer.is_some());
+        // another connection reading: the switch is refused, the work still runs
+        let reader = store
+            .reader()
+            .unwrap()
+            .expect("a file has a second connection");
+        let mut nodes = reader
+            .conn
+            .prepare("SELECT NODE_ID FROM NODE_DATA")
+            .unwrap();
+        let mut open = nodes.query([]).unwrap();
+        assert!(open.next().unwrap().is_some());
+        store
+            .alone(|s| -> Result<()> {
+                assert_eq!(mode(s), "wal");
+                s.upsert_node(5, 1, "")
+            })
+            .unwrap();
+        drop(open);
+        drop(nodes);
+        assert!(reader.nodes().unwrap().iter().any(|n| n.id == 5));
+        assert!(store.checkpointer.is_some());
     }
 
     #[test]

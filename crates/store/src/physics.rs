@@ -215,7 +215,8 @@ impl Store {
         stats: &PitchStats,
         peaks: &[SegmentPeakRow],
     ) -> Result<()> {
-        let tx = self.conn.transaction()?;
+        // a savepoint: its own transaction, or part of a `Store::batch`
+        let tx = self.conn.savepoint()?;
         for table in [
             "GESTURE_PHYSICS",
             "SWING_METADATA",

@@ -65,7 +65,8 @@ impl Store {
 
     /// [`Store::replace_poses`]'s transaction, its parent checked.
     fn write_poses(&mut self, gesture: GestureId, segments: &[SegmentPoseSeries]) -> Result<()> {
-        let tx = self.conn.transaction()?;
+        // a savepoint: its own transaction, or part of a `Store::batch`
+        let tx = self.conn.savepoint()?;
         tx.execute(
             "DELETE FROM SEGMENT_POSE WHERE PLAYER_GESTURES_SEQ_ID = ?1",
             [gesture.0],
