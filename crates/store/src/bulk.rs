@@ -28,37 +28,56 @@ impl rusqlite::ToSql for Cell<'_> {
 /// (and SQLite caps the bound variables per statement at 32766).
 pub(crate) const BATCH_ROWS: usize = 256;
 
-/// Inserts rows of `C` cells into `table (columns)` with cached multi-row
-/// statements. `table` and `columns` are the caller's constants, never
-/// data.
+/// Inserts rows into `table`: the `shared` cells (the rows' gesture, node,
+/// and the like) into `shared_columns` of every row, bound once per
+/// statement; then each row's `C` cells into `columns`. Multi-row
+/// statements, cached. `table` and the column lists are the caller's
+/// constants, never data. Binding is a fifth of the writer's time on a day
+/// of cards, so a value the rows share is bound once, not once per row.
 pub(crate) fn insert_rows<'a, const C: usize>(
     tx: &rusqlite::Connection,
     table: &str,
+    (shared_columns, shared): (&str, &[Cell<'a>]),
     columns: &str,
     rows: impl Iterator<Item = [Cell<'a>; C]>,
 ) -> rusqlite::Result<()> {
-    let tuple = format!("({})", vec!["?"; C].join(","));
+    let s = shared.len();
+    let prefix: String = (1..=s).map(|i| format!("?{i},")).collect();
     let sql = |n: usize| {
-        format!(
-            "INSERT INTO {table} ({columns}) VALUES {}",
-            vec![tuple.as_str(); n].join(",")
-        )
+        let tuples: Vec<String> = (0..n)
+            .map(|r| {
+                let own: Vec<String> = (0..C).map(|c| format!("?{}", s + r * C + c + 1)).collect();
+                format!("({prefix}{})", own.join(","))
+            })
+            .collect();
+        let all = if s == 0 {
+            columns.to_string()
+        } else {
+            format!("{shared_columns}, {columns}")
+        };
+        format!("INSERT INTO {table} ({all}) VALUES {}", tuples.join(","))
     };
     let mut batch = tx.prepare_cached(&sql(BATCH_ROWS))?;
     let mut single = tx.prepare_cached(&sql(1))?;
     let mut pending: Vec<[Cell<'a>; C]> = Vec::with_capacity(BATCH_ROWS);
     let mut flush = |pending: &mut Vec<[Cell<'a>; C]>, full: bool| -> rusqlite::Result<()> {
         if full {
+            for (i, v) in shared.iter().enumerate() {
+                batch.raw_bind_parameter(i + 1, v)?;
+            }
             for (r, row) in pending.iter().enumerate() {
                 for (c, v) in row.iter().enumerate() {
-                    batch.raw_bind_parameter(r * C + c + 1, v)?;
+                    batch.raw_bind_parameter(s + r * C + c + 1, v)?;
                 }
             }
             batch.raw_execute()?;
         } else {
+            for (i, v) in shared.iter().enumerate() {
+                single.raw_bind_parameter(i + 1, v)?;
+            }
             for row in pending.iter() {
                 for (c, v) in row.iter().enumerate() {
-                    single.raw_bind_parameter(c + 1, v)?;
+                    single.raw_bind_parameter(s + c + 1, v)?;
                 }
                 single.raw_execute()?;
             }

@@ -40,8 +40,11 @@ impl CalibTable {
 }
 
 /// The columns both calibrated tables share.
-const COLUMNS: &str = "PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, BASE_TIME_S, ACC_X_M_S2, \
-    ACC_Y_M_S2, ACC_Z_M_S2, GYRO_X_RAD_S, GYRO_Y_RAD_S, GYRO_Z_RAD_S";
+const COLUMNS: &str = "SAMPLE_INDEX, BASE_TIME_S, ACC_X_M_S2, ACC_Y_M_S2, ACC_Z_M_S2, \
+    GYRO_X_RAD_S, GYRO_Y_RAD_S, GYRO_Z_RAD_S";
+
+/// The columns every row of a gesture-node shares.
+const OWNER_COLUMNS: &str = "PLAYER_GESTURES_SEQ_ID, NODE_ID";
 
 impl Store {
     /// Replaces a node's calibrated samples of a gesture (both tables), in
@@ -91,10 +94,10 @@ impl Store {
                 &format!("DELETE FROM {name} WHERE PLAYER_GESTURES_SEQ_ID = ?1 AND NODE_ID = ?2"),
                 params![gesture.0, node],
             )?;
+            let owner = [Cell::Int(gesture.0), Cell::Int(i64::from(node))];
+            let owner = (OWNER_COLUMNS, &owner[..]);
             let row = |i: usize, s: &CalibSample| {
                 [
-                    Cell::Int(gesture.0),
-                    Cell::Int(i64::from(node)),
                     Cell::Int(i as i64),
                     Cell::Real(s.base_time_s),
                     Cell::Real(s.acc_m_s2[0]),
@@ -109,11 +112,12 @@ impl Store {
                 insert_rows(
                     &tx,
                     name,
+                    owner,
                     &format!("{COLUMNS}, FLAGS"),
                     rows.iter().enumerate().map(|(i, s)| {
                         let r = row(i, s);
-                        let mut all = [Cell::Int(i64::from(s.flags)); 11];
-                        all[..10].copy_from_slice(&r);
+                        let mut all = [Cell::Int(i64::from(s.flags)); 9];
+                        all[..8].copy_from_slice(&r);
                         all
                     }),
                 )?;
@@ -121,6 +125,7 @@ impl Store {
                 insert_rows(
                     &tx,
                     name,
+                    owner,
                     COLUMNS,
                     rows.iter().enumerate().map(|(i, s)| row(i, s)),
                 )?;

@@ -632,22 +632,16 @@ impl Store {
     }
 }
 
-const IMU_COLUMNS: &str = "IMPORT_ID, PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, \
-    NODE_TIME_MS, BASE_TIME_S, GYRO_PITCH_COUNTS, GYRO_ROLL_COUNTS, GYRO_YAW_COUNTS, \
-    ACC_X_COUNTS, ACC_Y_COUNTS, ACC_Z_COUNTS";
+/// The columns every row of a gesture-node shares in the raw tables.
+const OWNER_COLUMNS: &str = "IMPORT_ID, PLAYER_GESTURES_SEQ_ID, NODE_ID";
 
-fn imu_rows(
-    import: ImportId,
-    gesture: i64,
-    node: u8,
-    rows: &[(f64, RawImuSample)],
-) -> impl Iterator<Item = [Cell<'static>; 12]> + '_ {
+const IMU_COLUMNS: &str = "SAMPLE_INDEX, NODE_TIME_MS, BASE_TIME_S, GYRO_PITCH_COUNTS, \
+    GYRO_ROLL_COUNTS, GYRO_YAW_COUNTS, ACC_X_COUNTS, ACC_Y_COUNTS, ACC_Z_COUNTS";
+
+fn imu_rows(rows: &[(f64, RawImuSample)]) -> impl Iterator<Item = [Cell<'static>; 9]> + '_ {
     rows.iter().enumerate().map(move |(i, (t, s))| {
         let c = |v: u16| Cell::Int(i64::from(v));
         [
-            Cell::Int(import.0),
-            Cell::Int(gesture),
-            Cell::Int(i64::from(node)),
             Cell::Int(i as i64),
             Cell::Int(s.node_time_ms as i64),
             Cell::Real(*t),
@@ -668,33 +662,38 @@ fn write_samples(
     node: u8,
     s: &NodeSamples,
 ) -> rusqlite::Result<()> {
-    let n = i64::from(node);
+    let owner = [
+        Cell::Int(import.0),
+        Cell::Int(gesture),
+        Cell::Int(i64::from(node)),
+    ];
+    let owner = (OWNER_COLUMNS, &owner[..]);
     insert_rows(
         tx,
         "RAW_GESTURE_DATA",
+        owner,
         IMU_COLUMNS,
-        imu_rows(import, gesture, node, &s.high),
+        imu_rows(&s.high),
     )?;
     insert_rows(
         tx,
         "RAW_LOW_GESTURE_DATA",
+        owner,
         IMU_COLUMNS,
-        imu_rows(import, gesture, node, &s.low),
+        imu_rows(&s.low),
     )?;
     insert_rows(
         tx,
         "RAW_COMPASS_GESTURE_DATA",
-        "IMPORT_ID, PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, SAMPLE_NUMBER, \
-         NODE_TIME_MS, BASE_TIME_S, HEADING_DECIDEG, PITCH_DECIDEG, ROLL_DECIDEG",
+        owner,
+        "SAMPLE_INDEX, SAMPLE_NUMBER, NODE_TIME_MS, BASE_TIME_S, HEADING_DECIDEG, \
+         PITCH_DECIDEG, ROLL_DECIDEG",
         s.compass.iter().enumerate().map(|(i, (t, c))| {
             // the thesis' sample number: the high-range sample this reading sits at
             let sample_number = s
                 .high
                 .partition_point(|h| h.1.node_time_ms < c.node_time_ms);
             [
-                Cell::Int(import.0),
-                Cell::Int(gesture),
-                Cell::Int(n),
                 Cell::Int(i as i64),
                 Cell::Int(sample_number as i64),
                 Cell::Int(c.node_time_ms as i64),
@@ -708,13 +707,10 @@ fn write_samples(
     insert_rows(
         tx,
         "RAW_MAG_GESTURE_DATA",
-        "IMPORT_ID, PLAYER_GESTURES_SEQ_ID, NODE_ID, SAMPLE_INDEX, NODE_TIME_MS, \
-         BASE_TIME_S, MAG_X_COUNTS, MAG_Y_COUNTS, MAG_Z_COUNTS",
+        owner,
+        "SAMPLE_INDEX, NODE_TIME_MS, BASE_TIME_S, MAG_X_COUNTS, MAG_Y_COUNTS, MAG_Z_COUNTS",
         s.mag.iter().enumerate().map(|(i, (t, m))| {
             [
-                Cell::Int(import.0),
-                Cell::Int(gesture),
-                Cell::Int(n),
                 Cell::Int(i as i64),
                 Cell::Int(m.node_time_ms as i64),
                 Cell::Real(*t),

@@ -228,18 +228,21 @@ impl Store {
             )?;
         }
         for (joint_index, j) in joints.iter().enumerate() {
+            let owner = [
+                Cell::Int(gesture.0),
+                Cell::Int(joint_index as i64),
+                Cell::Text(&j.joint),
+            ];
             insert_rows(
                 &tx,
                 "GESTURE_PHYSICS",
-                "PLAYER_GESTURES_SEQ_ID, JOINT_INDEX, JOINT, SAMPLE_INDEX, BASE_TIME_S, FORCE_X_N, \
-                 FORCE_Y_N, FORCE_Z_N, TORQUE_X_N_M, TORQUE_Y_N_M, TORQUE_Z_N_M, IMPULSE_X_N_S, \
-                 IMPULSE_Y_N_S, IMPULSE_Z_N_S, ANGLE_X_RAD, ANGLE_Y_RAD, ANGLE_Z_RAD",
+                ("PLAYER_GESTURES_SEQ_ID, JOINT_INDEX, JOINT", &owner[..]),
+                "SAMPLE_INDEX, BASE_TIME_S, FORCE_X_N, FORCE_Y_N, FORCE_Z_N, TORQUE_X_N_M, \
+                 TORQUE_Y_N_M, TORQUE_Z_N_M, IMPULSE_X_N_S, IMPULSE_Y_N_S, IMPULSE_Z_N_S, \
+                 ANGLE_X_RAD, ANGLE_Y_RAD, ANGLE_Z_RAD",
                 j.samples.iter().map(|s| {
                     let r = Cell::Real;
                     [
-                        Cell::Int(gesture.0),
-                        Cell::Int(joint_index as i64),
-                        Cell::Text(&j.joint),
                         Cell::Int(i64::from(s.sample_index)),
                         r(s.base_time_s),
                         r(s.force_n[0]),
