@@ -17,7 +17,7 @@ use anyhow::{Context, anyhow};
 use inkine_calib::NodeCalibration;
 use inkine_fusion::angles::angle_series;
 use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
-use inkine_fusion::kinetics::{FusionOutput, GestureInput, NodeStream};
+use inkine_fusion::kinetics::{FusionOutput, GestureInput, NodeStream, Recorded};
 use inkine_fusion::orientation::{Settings, smooth_stream};
 use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
 use inkine_fusion::skeleton::{
@@ -266,12 +266,25 @@ pub(crate) fn prepare_streams(
     let mut corrections = Vec::new();
     for (stream, times) in &streams {
         let q = smooth_stream(&settings, stream, 0..stream.samples.len());
-        let mut ns = NodeStream::default();
+        let mut ns = NodeStream {
+            specific_force_node_m_s2: Vec::with_capacity(n),
+            omega_node_rad_s: Vec::with_capacity(n),
+            orientation: Vec::with_capacity(n),
+        };
+        // The grid rises, so on sorted times the count of samples at or before each
+        // grid instant only moves forward: a cursor instead of a search per instant.
+        let sorted = times.is_sorted();
+        let mut at_or_before = 0;
         for (k, &t) in grid.iter().enumerate() {
-            let i = times
-                .partition_point(|&x| x <= t)
-                .saturating_sub(1)
-                .min(times.len() - 2);
+            let count = if sorted {
+                while at_or_before < times.len() && times[at_or_before] <= t {
+                    at_or_before += 1;
+                }
+                at_or_before
+            } else {
+                times.partition_point(|&x| x <= t)
+            };
+            let i = count.saturating_sub(1).min(times.len() - 2);
             let span = times[i + 1] - times[i];
             let u = if span > 0.0 {
                 ((t - times[i]) / span).clamp(0.0, 1.0)
@@ -313,10 +326,19 @@ fn peak(p: (f64, usize)) -> Peak {
     }
 }
 
+/// The kinetics `fuse` runs: the defaults, recording only the series the
+/// angles, statistics and stored physics read.
+fn fuse_kinetics() -> KineticsSettings {
+    KineticsSettings {
+        recorded: Recorded::Essential,
+        ..KineticsSettings::default()
+    }
+}
+
 /// Fuses one prepared gesture.
 pub(crate) fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fused> {
     let out: FusionOutput = match mode {
-        FusionModeArg::Direct => fuse_direct(&p.skeleton, &p.input, &KineticsSettings::default())?,
+        FusionModeArg::Direct => fuse_direct(&p.skeleton, &p.input, &fuse_kinetics())?,
         FusionModeArg::PoseReset | FusionModeArg::Free => {
             let settings = RagdollSettings {
                 mode: if mode == FusionModeArg::Free {
@@ -324,6 +346,7 @@ pub(crate) fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fuse
                 } else {
                     RagdollMode::PoseReset
                 },
+                kinetics: fuse_kinetics(),
                 ..RagdollSettings::default()
             };
             Ragdoll::new(p.skeleton.clone(), settings, DT_S)?.fuse(&p.input)?

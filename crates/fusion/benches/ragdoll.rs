@@ -1,7 +1,8 @@
 //! Fusing a framed 1 s five-node pitch (the simulator's, noise-free): the free ragdoll
 //! (input application + Rapier step + kinetics), the pose-reset ragdoll and the direct
-//! path, next to 1000 bare Rapier steps of the same skeleton. One iteration is 1 s of
-//! data, so real-time multiple = 1 s / time per iteration.
+//! path (also as `inkine fuse` runs it: release searched for, essential series only),
+//! next to 1000 bare Rapier steps of the same skeleton. One iteration is 1 s of data,
+//! so real-time multiple = 1 s / time per iteration.
 
 // The tests' simulator-to-fusion names and frames (one definition for both).
 #[allow(dead_code)]
@@ -10,7 +11,7 @@ mod skeleton;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
-use inkine_fusion::kinetics::{GestureInput, NodeStream};
+use inkine_fusion::kinetics::{GestureInput, NodeStream, Recorded};
 use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
 use inkine_fusion::skeleton::{
     Anthropometrics, BodyTable, NodePlacement, RootMount, SessionPlacement, Skeleton,
@@ -103,6 +104,19 @@ fn bench(c: &mut Criterion) {
                     .expect("fuses"),
             )
         })
+    });
+    // What `inkine fuse` runs: release found from the hand's momentum, and only the
+    // series the angles, statistics and stored physics read.
+    let search = GestureInput {
+        release_sample: None,
+        ..input.clone()
+    };
+    let essential = KineticsSettings {
+        recorded: Recorded::Essential,
+        ..KineticsSettings::default()
+    };
+    group.bench_function("direct_essential_release_search", |b| {
+        b.iter(|| black_box(fuse_direct(&skeleton, black_box(&search), &essential).expect("fuses")))
     });
     let mut bare = Ragdoll::new(skeleton.clone(), RagdollSettings::default(), DT).expect("builds");
     group.bench_function("bare_rapier_1000_steps", |b| {

@@ -5,7 +5,7 @@
 //! never from any truth. Every fusion mode asks [`carried`] once per gesture, so the
 //! direct path and both ragdolls load the arm with the same ball over the same samples.
 
-use super::direct::{KineticsSettings, fuse_direct};
+use super::direct::{ChainKinematics, KineticsSettings, omega_dots};
 use super::input::{GestureInput, InputError};
 use crate::skeleton::{BALL_MASS_KG, BALL_RADIUS_M, HeldMass, SegmentKind, Skeleton};
 
@@ -56,6 +56,10 @@ impl Carried {
 /// hand: the ball-release instant of a pitch as the pitch statistics define it. `None`
 /// without a hand segment or samples.
 ///
+/// Only the chain's kinematics are derived (the hand's momentum is that of the fused
+/// output's `linear_momentum_world_n_s`, which a held mass does not change): no loads
+/// and no series are computed for a search that reads one vector per sample.
+///
 /// # Errors
 /// [`InputError`] when the input does not fit the skeleton.
 pub fn release_at_peak_hand_speed(
@@ -66,18 +70,25 @@ pub fn release_at_peak_hand_speed(
     let Some(hand) = skeleton.index_of(SegmentKind::Hand) else {
         return Ok(None);
     };
-    let mut empty = skeleton.clone();
-    empty.held = None;
-    let settings = KineticsSettings {
-        pitch_ball: None,
-        ..*settings
-    };
-    let out = fuse_direct(&empty, input, &settings)?;
-    let p = &out.segments[hand].linear_momentum_world_n_s;
-    Ok(p.iter()
+    input.validate(skeleton)?;
+    let omega_dot = omega_dots(input, settings);
+    let mass_kg = skeleton.segments[hand].mass_kg;
+    let mut chain = ChainKinematics::new(skeleton);
+    Ok(peak_momentum_sample((0..input.len()).map(|k| {
+        chain.advance(skeleton, input, &omega_dot, k);
+        chain.instants[hand].v_com_world_m_s * mass_kg
+    })))
+}
+
+/// The sample of the largest momentum of a series (the last of equal ones), `None`
+/// for an empty one.
+pub(crate) fn peak_momentum_sample(
+    momenta_n_s: impl Iterator<Item = nalgebra::Vector3<f64>>,
+) -> Option<usize> {
+    momenta_n_s
         .enumerate()
         .max_by(|a, b| a.1.norm_squared().total_cmp(&b.1.norm_squared()))
-        .map(|(k, _)| k))
+        .map(|(k, _)| k)
 }
 
 /// What the hand carries in this gesture: the skeleton's held mass with the input's
@@ -91,6 +102,20 @@ pub fn carried(
     input: &GestureInput,
     settings: &KineticsSettings,
 ) -> Result<Option<Carried>, InputError> {
+    carried_with(skeleton, input, settings, |_| {
+        release_at_peak_hand_speed(skeleton, input, settings)
+    })
+}
+
+/// [`carried`] with the search for the peak hand speed given: `release(hand)` is what
+/// [`release_at_peak_hand_speed`] would return, for a fusion that has the hand's
+/// momenta already. It is only asked when the input gives no release sample.
+pub(crate) fn carried_with(
+    skeleton: &Skeleton,
+    input: &GestureInput,
+    settings: &KineticsSettings,
+    release: impl FnOnce(usize) -> Result<Option<usize>, InputError>,
+) -> Result<Option<Carried>, InputError> {
     if let Some(mass) = skeleton.held {
         return Ok(Some(Carried {
             mass,
@@ -103,7 +128,7 @@ pub fn carried(
     };
     let release_sample = match input.release_sample {
         Some(r) => Some(r),
-        None => release_at_peak_hand_speed(skeleton, input, settings)?,
+        None => release(hand)?,
     };
     Ok(Some(Carried {
         mass: ball.in_hand(hand, skeleton.segments[hand].length_m),

@@ -13,4 +13,4 @@ pub mod series;
 pub use held::{Ball, Carried};
 pub use input::{GestureInput, InputError, NodeStream, SegmentMotion, transfer_to_com};
 pub use newton_euler::{HeldState, JointLoad, joint_loads};
-pub use series::{FusionMode, FusionOutput, JointSeries, SegmentSeries, SeriesRecorder};
+pub use series::{FusionMode, FusionOutput, JointSeries, Recorded, SegmentSeries, SeriesRecorder};

@@ -134,37 +134,73 @@ pub struct SegmentInstant {
     pub delta_omega_rad_s: Vector3<f64>,
 }
 
+/// Which series a fusion records. The loads are the same either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Recorded {
+    /// Every series of [`SegmentSeries`] and [`JointSeries`].
+    #[default]
+    All,
+    /// What the joint angles, the gesture statistics and the stored physics read: the
+    /// segments' `orientation`, `omega_world_rad_s` and `linear_momentum_world_n_s`,
+    /// the joints' `centre_world_m`, `force_world_n` and `moment_world_n_m`. The
+    /// other series stay empty, and their per-sample work (the torques about the
+    /// joints and the angular momenta, which need the world inertia and the
+    /// parallel-axis term, and the loads in segment axes) is not done.
+    Essential,
+}
+
 /// Fills a [`FusionOutput`] one instant at a time.
 #[derive(Debug)]
 pub struct SeriesRecorder {
     output: FusionOutput,
+    recorded: Recorded,
     loads: Vec<JointLoad>,
     motions: Vec<SegmentMotion>,
 }
 
 impl SeriesRecorder {
-    /// An empty output for `skeleton`, with room for `capacity` samples.
+    /// An empty output for `skeleton` recording every series, with room for
+    /// `capacity` samples.
     pub fn new(
         skeleton: &Skeleton,
         mode: FusionMode,
         sample_period_s: f64,
         capacity: usize,
     ) -> Self {
+        Self::recording(skeleton, mode, sample_period_s, capacity, Recorded::All)
+    }
+
+    /// An empty output for `skeleton` recording the series `recorded` names, with
+    /// room for `capacity` samples in each.
+    pub fn recording(
+        skeleton: &Skeleton,
+        mode: FusionMode,
+        sample_period_s: f64,
+        capacity: usize,
+        recorded: Recorded,
+    ) -> Self {
+        let room = |essential: bool| {
+            if essential || recorded == Recorded::All {
+                capacity
+            } else {
+                0
+            }
+        };
         let segments = skeleton
             .segments
             .iter()
             .map(|s| SegmentSeries {
                 kind: Some(s.kind),
-                orientation: Vec::with_capacity(capacity),
-                com_world_m: Vec::with_capacity(capacity),
-                omega_world_rad_s: Vec::with_capacity(capacity),
-                alpha_world_rad_s2: Vec::with_capacity(capacity),
-                force_pre_solver_world_n: Vec::with_capacity(capacity),
-                torque_about_joint_world_n_m: Vec::with_capacity(capacity),
-                linear_momentum_world_n_s: Vec::with_capacity(capacity),
-                angular_momentum_world_n_m_s: Vec::with_capacity(capacity),
-                delta_v_pre_solver_m_s: Vec::with_capacity(capacity),
-                delta_omega_pre_solver_rad_s: Vec::with_capacity(capacity),
+                orientation: Vec::with_capacity(room(true)),
+                com_world_m: Vec::with_capacity(room(false)),
+                omega_world_rad_s: Vec::with_capacity(room(true)),
+                alpha_world_rad_s2: Vec::with_capacity(room(false)),
+                force_pre_solver_world_n: Vec::with_capacity(room(false)),
+                torque_about_joint_world_n_m: Vec::with_capacity(room(false)),
+                linear_momentum_world_n_s: Vec::with_capacity(room(true)),
+                angular_momentum_world_n_m_s: Vec::with_capacity(room(false)),
+                delta_v_pre_solver_m_s: Vec::with_capacity(room(false)),
+                delta_omega_pre_solver_rad_s: Vec::with_capacity(room(false)),
             })
             .collect();
         let joints = skeleton
@@ -172,14 +208,14 @@ impl SeriesRecorder {
             .iter()
             .map(|j| JointSeries {
                 kind: Some(j.kind),
-                centre_world_m: Vec::with_capacity(capacity),
-                force_world_n: Vec::with_capacity(capacity),
-                moment_world_n_m: Vec::with_capacity(capacity),
-                force_proximal_n: Vec::with_capacity(capacity),
-                moment_proximal_n_m: Vec::with_capacity(capacity),
-                force_distal_n: Vec::with_capacity(capacity),
-                moment_distal_n_m: Vec::with_capacity(capacity),
-                momentum_distal_chain_world_n_s: Vec::with_capacity(capacity),
+                centre_world_m: Vec::with_capacity(room(true)),
+                force_world_n: Vec::with_capacity(room(true)),
+                moment_world_n_m: Vec::with_capacity(room(true)),
+                force_proximal_n: Vec::with_capacity(room(false)),
+                moment_proximal_n_m: Vec::with_capacity(room(false)),
+                force_distal_n: Vec::with_capacity(room(false)),
+                moment_distal_n_m: Vec::with_capacity(room(false)),
+                momentum_distal_chain_world_n_s: Vec::with_capacity(room(false)),
             })
             .collect();
         Self {
@@ -189,6 +225,7 @@ impl SeriesRecorder {
                 segments,
                 joints,
             },
+            recorded,
             loads: Vec::with_capacity(skeleton.len()),
             motions: Vec::with_capacity(skeleton.len()),
         }
@@ -214,6 +251,23 @@ impl SeriesRecorder {
             held,
             &mut self.loads,
         );
+        if self.recorded == Recorded::Essential {
+            for (i, s) in skeleton.segments.iter().enumerate() {
+                let inst = &instants[i];
+                let m = &inst.motion;
+                let out = &mut self.output.segments[i];
+                out.orientation.push(m.orientation);
+                out.omega_world_rad_s.push(m.omega_world_rad_s);
+                out.linear_momentum_world_n_s
+                    .push(inst.v_com_world_m_s * s.mass_kg);
+                let load = &self.loads[i];
+                let j = &mut self.output.joints[i];
+                j.centre_world_m.push(joint_centres_world_m[i]);
+                j.force_world_n.push(load.force_world_n);
+                j.moment_world_n_m.push(load.moment_world_n_m);
+            }
+            return;
+        }
         let mut chain_momentum = Vector3::zeros();
         for i in (0..skeleton.len()).rev() {
             let s = &skeleton.segments[i];

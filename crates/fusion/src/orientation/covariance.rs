@@ -42,6 +42,30 @@ impl ErrorState {
     /// Propagates over a run of gyro samples: `s = Σ R_k Δt_k` (s), `t` = Σ Δt (s),
     /// `gyro_var_rate` = σ_g² (rad²/s² per Hz), `bias_var_rate` = σ_b² (rad²/s³).
     pub fn propagate(&mut self, s: &Matrix3<f64>, t: f64, gyro_var_rate: f64, bias_var_rate: f64) {
+        let (paa_new, s_pbb) = self.propagated_attitude(s, t, gyro_var_rate, bias_var_rate);
+        let pab = self.p.fixed_view::<3, 3>(0, 3).into_owned();
+        let pbb = self.p.fixed_view::<3, 3>(3, 3).into_owned();
+        let walk = bias_var_rate * t;
+        let pab_new = pab - s_pbb - s * (walk / 2.0);
+        let pbb_new = pbb + Matrix3::identity() * walk;
+        self.p.fixed_view_mut::<3, 3>(0, 0).copy_from(&paa_new);
+        self.p.fixed_view_mut::<3, 3>(0, 3).copy_from(&pab_new);
+        self.p
+            .fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&pab_new.transpose());
+        self.p.fixed_view_mut::<3, 3>(3, 3).copy_from(&pbb_new);
+    }
+
+    /// The attitude block [`ErrorState::propagate`] would leave, without changing the
+    /// state (what a caller that only reads the covariance needs, at a third of the
+    /// work), and the `S·P_bb` the bias blocks need.
+    fn propagated_attitude(
+        &self,
+        s: &Matrix3<f64>,
+        t: f64,
+        gyro_var_rate: f64,
+        bias_var_rate: f64,
+    ) -> (Matrix3<f64>, Matrix3<f64>) {
         let paa = self.p.fixed_view::<3, 3>(0, 0).into_owned();
         let pab = self.p.fixed_view::<3, 3>(0, 3).into_owned();
         let pbb = self.p.fixed_view::<3, 3>(3, 3).into_owned();
@@ -51,14 +75,20 @@ impl ErrorState {
         // Gyro white noise, and the bias walk integrated through S (≈ T²/3 of it).
         let walk = bias_var_rate * t;
         paa_new += Matrix3::identity() * (gyro_var_rate * t) + s * s.transpose() * (walk / 3.0);
-        let pab_new = pab - s_pbb - s * (walk / 2.0);
-        let pbb_new = pbb + Matrix3::identity() * walk;
-        self.p.fixed_view_mut::<3, 3>(0, 0).copy_from(&paa_new);
-        self.p.fixed_view_mut::<3, 3>(0, 3).copy_from(&pab_new);
-        self.p
-            .fixed_view_mut::<3, 3>(3, 0)
-            .copy_from(&pab_new.transpose());
-        self.p.fixed_view_mut::<3, 3>(3, 3).copy_from(&pbb_new);
+        (paa_new, s_pbb)
+    }
+
+    /// The attitude block after propagating over a run of gyro samples (the arguments
+    /// of [`ErrorState::propagate`]), leaving the state as it is.
+    pub fn propagated_attitude_cov(
+        &self,
+        s: &Matrix3<f64>,
+        t: f64,
+        gyro_var_rate: f64,
+        bias_var_rate: f64,
+    ) -> Matrix3<f64> {
+        self.propagated_attitude(s, t, gyro_var_rate, bias_var_rate)
+            .0
     }
 
     /// One scalar measurement `z = h·x + v`, `v ~ N(0, r)`, where `residual` is the
@@ -154,6 +184,19 @@ mod tests {
         let dense = f * e.p * f.transpose();
         e.propagate(&s, 0.01, 0.0, 0.0);
         assert!((e.p - dense).norm() < 1e-15);
+    }
+
+    #[test]
+    fn attitude_block_alone_is_the_propagated_one() {
+        let mut e = ErrorState::new(Vector3::new(1e-3, 2e-3, 3e-3), 1e-4);
+        e.p[(1, 5)] = -2e-5;
+        e.p[(5, 1)] = -2e-5;
+        let s = Matrix3::new(0.01, 0.002, 0.0, -0.001, 0.009, 0.003, 0.0, 0.0, 0.01);
+        let alone = e.propagated_attitude_cov(&s, 0.01, 1e-6, 1e-8);
+        let before = e;
+        e.propagate(&s, 0.01, 1e-6, 1e-8);
+        assert_eq!(alone, e.attitude_cov(), "the same arithmetic, bit for bit");
+        assert_ne!(before.p, e.p);
     }
 
     #[test]

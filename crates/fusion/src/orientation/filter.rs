@@ -496,15 +496,13 @@ impl OrientationFilter {
     /// The attitude error covariance (world-frame rotation vector), rad², propagated to
     /// the present.
     pub fn attitude_covariance(&self) -> Matrix3<f64> {
-        let mut e = self.err;
         let s = &self.settings;
-        e.propagate(
+        self.err.propagated_attitude_cov(
             &self.s_sum,
             self.t_sum,
             s.gyro_noise_density_rad_s_sqrt_hz.powi(2),
             s.gyro_bias_random_walk_rad_s_sqrt_s.powi(2),
-        );
-        e.attitude_cov()
+        )
     }
 
     /// The state flags.

@@ -208,7 +208,7 @@ impl Ragdoll {
                 .collect()
         };
         let mode = self.settings.mode;
-        let mut rec = SeriesRecorder::new(
+        let mut rec = SeriesRecorder::recording(
             skeleton,
             match mode {
                 RagdollMode::Free => FusionMode::FreeRagdoll,
@@ -216,6 +216,7 @@ impl Ragdoll {
             },
             dt,
             n,
+            self.settings.kinetics.recorded,
         );
         let mut instants: Vec<SegmentInstant> = Vec::with_capacity(nseg);
         let mut chain_v = Vec::with_capacity(nseg);

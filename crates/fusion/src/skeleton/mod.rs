@@ -434,6 +434,21 @@ impl Skeleton {
     ) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
         let mut joints = Vec::with_capacity(self.len() + 1);
         let mut coms = Vec::with_capacity(self.len());
+        self.chain_positions_into(root_world_m, orientations, &mut joints, &mut coms);
+        (joints, coms)
+    }
+
+    /// [`Skeleton::chain_positions_from`] into buffers the caller keeps (cleared
+    /// first), for loops over samples that should not allocate per sample.
+    pub fn chain_positions_into(
+        &self,
+        root_world_m: &Vector3<f64>,
+        orientations: &[Orientation],
+        joints: &mut Vec<Vector3<f64>>,
+        coms: &mut Vec<Vector3<f64>>,
+    ) {
+        joints.clear();
+        coms.clear();
         let mut p = *root_world_m;
         for (s, q) in self.segments.iter().zip(orientations) {
             joints.push(p);
@@ -441,6 +456,5 @@ impl Skeleton {
             p += q * s.distal_joint_m;
         }
         joints.push(p);
-        (joints, coms)
     }
 }
