@@ -5,8 +5,10 @@
 //! What the pass saves is the database's work, the day's bottleneck: the
 //! cards' framed samples are decoded once and kept, so calibration and
 //! fusion start from them instead of reading them back; each gesture's
-//! nodes are calibrated and the gesture fused in the same round; and the
-//! database writes one round while the cores compute the next.
+//! nodes are calibrated and the gesture fused in the same round; the
+//! database writes one round while the cores compute the next, a round per
+//! transaction; and, when nothing is read back, through SQLite's rollback
+//! journal (`Store::alone`), so each page is written once.
 
 use crate::args::{FusionModeArg, ProcessArgs};
 use crate::calibrate::{Calibrated, NodeResult, RawNode, node_models, write_round};
