@@ -144,11 +144,10 @@ pub fn process_session(
                     if round.is_empty() {
                         break;
                     }
-                    let done = match &compute {
-                        Some(pool) => pool.install(|| {
-                            compute_round(round, reader.as_mut(), session, models, body, mode)
-                        }),
-                        None => compute_round(round, reader.as_mut(), session, models, body, mode),
+                    let run = || compute_round(round, reader.as_mut(), session, models, body, mode);
+                    let done = match compute {
+                        Some(pool) => pool.install(run),
+                        None => run(),
                     };
                     // a closed channel: the writer stopped, and says why
                     if send.send(done).is_err() {

@@ -86,12 +86,7 @@ fn process_writes_what_import_calibrate_and_fuse_write() {
             "--json",
         ],
     );
-    let images: Vec<String> = out["cards"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["file"].as_str().unwrap().to_string())
-        .collect();
+    let images = card_files(&out);
     assert_eq!(images.len(), 5);
     let all = [1, 2, 3, 4, 5];
 
@@ -141,14 +136,9 @@ fn process_refuses_a_node_without_a_model_before_writing() {
     let scratch = dir.path().join("scratch.db");
     let out = sim_one_pitch(&scratch, &cards, &[]);
     let (db, session) = ready(dir.path(), "t.db", &cards, &[1, 2, 3, 4]);
+    let images = card_files(&out);
     let mut args = vec!["process", "--session", &session];
-    let images: Vec<&str> = out["cards"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["file"].as_str().unwrap())
-        .collect();
-    args.extend(images);
+    args.extend(images.iter().map(String::as_str));
     let e = fails(&db, &args);
     assert!(e.contains("node 5 has no calibration"), "{e}");
     assert_eq!(count(&db, "IMPORTED_FILE"), 0);

@@ -30,12 +30,7 @@ fn simulated_cards_import_and_calibrate_to_gravity_at_rest() {
     }
     let session = ok(&db, &session_add("1", "2026-12-14", "sim", &SIM_NODES));
     let session = session.trim();
-    let images: Vec<String> = out["cards"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["file"].as_str().unwrap().to_string())
-        .collect();
+    let images = card_files(&out);
     let mut args = vec!["import", "--session", session];
     args.extend(images.iter().map(String::as_str));
     ok(&db, &args);

@@ -351,18 +351,7 @@ mod tests {
         let path = dir.path().join("v5.db");
         {
             let store = Store::setup(Connection::open(&path).unwrap(), 5).unwrap();
-            store
-                .conn
-                .execute_batch(
-                    "INSERT INTO PLAYER_INFO (PLAYER_SEQ_ID, FIRST_NAME, LAST_NAME, PLAYER_TYPE,
-                        HEIGHT_M, MASS_KG, BATTING_HAND, PITCHING_HAND)
-                     VALUES (1, 'A', 'B', 'pitcher', 1.8, 80, 'right', 'right');
-                     INSERT INTO PLAYER_SESSIONS VALUES (1, 1, '2026-12-15', 's');
-                     INSERT INTO PLAYER_GESTURES (PLAYER_GESTURES_SEQ_ID, PLAYER_SESSIONS_SEQ_ID,
-                        GESTURE_NUMBER, GESTURE_TYPE, SOURCE_FILE_NAME, FRAMING, START_BASE_S,
-                        END_BASE_S) VALUES (9, 1, 1, 'pitch', 'card', 'marker', 0, 1);",
-                )
-                .unwrap();
+            one_gesture(&store);
             // written elbow first: the joint order is the writer's, not the names'
             for (seq, joint, k) in [
                 (1, "elbow", 0),
@@ -398,18 +387,11 @@ mod tests {
         let path = dir.path().join("v7.db");
         {
             let store = Store::setup(Connection::open(&path).unwrap(), 7).unwrap();
+            one_gesture(&store);
             store
                 .conn
                 .execute_batch(
-                    "INSERT INTO PLAYER_INFO (PLAYER_SEQ_ID, FIRST_NAME, LAST_NAME, PLAYER_TYPE,
-                        HEIGHT_M, MASS_KG, BATTING_HAND, PITCHING_HAND)
-                     VALUES (1, 'A', 'B', 'pitcher', 1.8, 80, 'right', 'right');
-                     INSERT INTO PLAYER_SESSIONS VALUES (1, 1, '2026-12-15', 's');
-                     INSERT INTO PLAYER_GESTURES (PLAYER_GESTURES_SEQ_ID, PLAYER_SESSIONS_SEQ_ID,
-                        GESTURE_NUMBER, GESTURE_TYPE, SOURCE_FILE_NAME, FRAMING, START_BASE_S,
-                        END_BASE_S) VALUES (9, 1, 1, 'pitch', 'card', 'marker', 0, 1);
-                     INSERT INTO NODE_DATA (NODE_ID) VALUES (3);
-                     INSERT INTO IMPORTED_FILE (IMPORT_ID, PLAYER_SESSIONS_SEQ_ID, FILE_NAME,
+                    "INSERT INTO IMPORTED_FILE (IMPORT_ID, PLAYER_SESSIONS_SEQ_ID, FILE_NAME,
                         FILE_SHA256, FILE_BYTES, BLOCKS_READ, BLOCKS_LOST, RECORDS_DECODED,
                         RECORDS_LOST_ON_NODE, CLOCK_ALIGNED, GESTURES_FRAMED, SAMPLES_STORED,
                         SAMPLES_OUTSIDE_GESTURES) VALUES (2, 1, 'card', 'ab', 512, 1, 0, 5, 0, 1, 1, 5, 0);
@@ -491,7 +473,8 @@ mod tests {
         assert_eq!(left, 0);
     }
 
-    /// A player, a session, gesture 9 and node 3, for the writers' tests.
+    /// A player, a session, gesture 9 and node 3, for the migrations' and
+    /// the writers' tests.
     fn one_gesture(store: &Store) {
         store
             .conn

@@ -444,7 +444,8 @@ ALTER TABLE SWING_METADATA ADD COLUMN PEAK_DISTRACTION_LP_INDEX INTEGER;
 /// (`IMPORT_ID`, gesture, node, sample), so that every import appends to
 /// their B-trees. Keyed by (gesture, node, sample) as before, a day's
 /// second and later cards (one node each) inserted every row into the
-/// middle of the tree, which made an insert about 40 % dearer. A gesture's
+/// middle of the tree (the day's import of 5 cards: median 4.15 s before,
+/// 3.25 s after). A gesture's
 /// node has one import (GESTURE_NODE's key), so the rows stay unique per
 /// gesture, node and sample, and the foreign key to GESTURE_NODE (through
 /// its unique (gesture, node, import)) is a prefix of the new key: deleting

@@ -260,6 +260,16 @@ pub fn sim_one_pitch(db: &Path, out: &Path, extra: &[&str]) -> serde_json::Value
     json(db, &args)
 }
 
+/// The card images a `sim --json` report lists.
+pub fn card_files(report: &serde_json::Value) -> Vec<String> {
+    report["cards"]
+        .as_array()
+        .expect("a cards list")
+        .iter()
+        .map(|c| c["file"].as_str().expect("a file name").to_string())
+        .collect()
+}
+
 /// A database with one player, nodes 1..=2 and one session; returns
 /// (db path, session id).
 pub fn setup(dir: &Path) -> (PathBuf, String) {
