@@ -32,6 +32,10 @@ pub enum StoreError {
         /// The id asked for.
         id: i64,
     },
+    /// A write inside a [`crate::Store::batch`] failed, which undid the
+    /// batch, and the batch's work went on as if it had not.
+    #[error("a write of the batch failed and undid it; nothing of the batch was stored")]
+    BatchUndone,
     /// A value outside what a human body or the hardware can be.
     #[error("invalid {field}: {value} ({why})")]
     Invalid {

@@ -153,7 +153,10 @@ impl Store {
     /// inside it (`replace_calibrated`, `replace_physics`, `replace_poses`)
     /// become savepoints of it, and all of it commits together, or none of
     /// it if `work` fails. For a bulk job that stores many small results:
-    /// every commit is an fsync or two.
+    /// every commit is an fsync or two. A bulk write refused inside it
+    /// undoes the whole transaction at once (its inserts are `OR ROLLBACK`),
+    /// so `work` must pass the error on; a batch whose transaction is gone
+    /// when `work` returns is an error, never a partial commit.
     pub fn batch<T, E: From<StoreError>>(
         &mut self,
         work: impl FnOnce(&mut Store) -> std::result::Result<T, E>,
@@ -161,6 +164,7 @@ impl Store {
         let sql = |e: rusqlite::Error| E::from(e.into());
         self.conn.execute_batch("BEGIN").map_err(sql)?;
         match work(self) {
+            Ok(_) if self.conn.is_autocommit() => Err(E::from(StoreError::BatchUndone)),
             Ok(v) => {
                 self.conn.execute_batch("COMMIT").map_err(sql)?;
                 Ok(v)
@@ -524,6 +528,20 @@ mod tests {
             .unwrap();
         assert_eq!(stored(&store), 3);
         assert_eq!(store.calibrated_count(g, 3, CalibTable::Low).unwrap(), 1);
+        // work that swallows a refused bulk row (which undoes the batch)
+        // gets an error, not a commit of whatever it did after
+        let swallowed: Result<()> = store.bulk(|s| {
+            s.batch(|s| {
+                s.replace_calibrated(g, 3, &rows[..1], &[])?;
+                let refused = s
+                    .conn
+                    .execute("INSERT OR ROLLBACK INTO NODE_DATA (NODE_ID) VALUES (3)", []);
+                assert!(refused.is_err());
+                Ok(())
+            })
+        });
+        assert!(matches!(swallowed, Err(StoreError::BatchUndone)));
+        assert_eq!(stored(&store), 3, "the undone batch's write is gone");
     }
 
     #[test]
