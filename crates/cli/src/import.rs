@@ -69,7 +69,8 @@ fn damage(log: &PreparedLog) -> Vec<String> {
 /// Imports `files` into `session`: every file is decoded and framed on
 /// every core first (a file that cannot be read, or holds no valid block,
 /// stops the import before anything is written), then each is written in
-/// its own transaction. `progress` is told the sample rows written so far
+/// its own transaction, through the rollback journal when no other
+/// connection has the file open ([`Store::alone`]). `progress` is told the sample rows written so far
 /// out of the total.
 pub fn import_files(
     store: &mut Store,
@@ -81,7 +82,9 @@ pub fn import_files(
 ) -> anyhow::Result<Vec<FileResult>> {
     store.session(session)?;
     let prepared = prepare_files(files, params)?;
-    commit_files(store, session, &prepared, gesture_type, progress)
+    // the cards come from memory and nothing is read back but their
+    // session's gestures, on this connection: each page is written once
+    store.alone(|store| commit_files(store, session, &prepared, gesture_type, progress))
 }
 
 /// Decodes and frames every file, on every core; fails if any file cannot

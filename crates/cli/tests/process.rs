@@ -1,12 +1,13 @@
 //! `inkine process` against `import`, `calibrate` and `fuse` run one after
 //! the other on the same simulated cards: every table the same, row for
-//! row; run again, the same still; and a node without a model refused
-//! before anything is written.
+//! row; run again, the same still; killed halfway and run again, the same
+//! too; and a node without a model refused before anything is written.
 
 mod common;
 
 use common::*;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 /// A database with the simulated pitcher, the models of `models` of the
 /// five nodes, and a session placing them; returns (db, session id).
@@ -116,6 +117,8 @@ fn process_writes_what_import_calibrate_and_fuse_write() {
         assert!(want == have, "{table} differs");
     }
 
+    killed_then_rerun(dir.path(), &cards, &images, &expected);
+
     // again: the cards are known, the session calibrated and fused anew
     // (the statistics rows replaced, under new sequence ids)
     let again = ok(&one, &process);
@@ -126,6 +129,62 @@ fn process_writes_what_import_calibrate_and_fuse_write() {
         } else {
             assert!(want == have, "{table} differs after a second pass");
         }
+    }
+}
+
+/// `process` killed while a transaction of it is open (it writes through
+/// the rollback journal: the file is its alone) leaves whole transactions
+/// only, and a second run completes the same tables as the steps did.
+fn killed_then_rerun(dir: &Path, cards: &Path, images: &[String], expected: &[(String, String)]) {
+    let (db, session) = ready(dir, "killed.db", cards, &[1, 2, 3, 4, 5]);
+    let mut process = vec!["process", "--session", &session];
+    process.extend(images.iter().map(String::as_str));
+    let journal = db.with_extension("db-journal");
+    let len = |p: &Path| std::fs::metadata(p).map_or(0, |m| m.len());
+    let mut child = inkine()
+        .arg("--db")
+        .arg(&db)
+        .args(&process)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let (mut since, mut killed): (Option<Instant>, bool) = (None, false);
+    while Instant::now() < deadline && child.try_wait().unwrap().is_none() {
+        if len(&journal) == 0 {
+            since = None;
+        } else if since.get_or_insert_with(Instant::now).elapsed() > Duration::from_millis(20) {
+            child.kill().unwrap();
+            killed = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let _ = child.wait();
+    assert!(killed, "process finished before it could be killed");
+    assert!(
+        len(&journal) > 0,
+        "the kill left a transaction to roll back"
+    );
+
+    // whole cards only: every gesture-node holds all the rows it counts
+    let open = inkine_store::Store::open(&db).expect("reopen rolls the journal back");
+    drop(open);
+    let whole = count(&db, "GESTURE_NODE");
+    let raw = count(&db, "RAW_GESTURE_DATA");
+    let nodes_csv = ok(&db, &["export", "--table", "GESTURE_NODE"]);
+    let high: u64 = nodes_csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(3).unwrap().parse::<u64>().unwrap())
+        .sum();
+    assert_eq!(raw, high, "{whole} gesture-nodes, their rows whole");
+
+    let again = ok(&db, &process);
+    assert!(again.contains("2 gestures fused"), "{again}");
+    for ((table, want), (_, have)) in expected.iter().zip(&tables(&db)) {
+        assert!(want == have, "{table} differs after the killed run's rerun");
     }
 }
 

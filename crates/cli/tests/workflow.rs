@@ -189,8 +189,18 @@ fn damaged_blocks_are_reported_and_the_rest_imports() {
     assert_eq!(count(&db, "IMPORTED_FILE"), 1);
 }
 
-#[test]
-fn a_killed_import_leaves_the_database_as_before_and_reruns_cleanly() {
+/// How an import in progress is caught before it is killed.
+#[derive(Clone, Copy)]
+enum Killed {
+    /// The file is the import's alone: it writes through SQLite's rollback
+    /// journal, killed once that journal has held the transaction a while.
+    Alone,
+    /// Another connection holds the file, so the import stays in the WAL:
+    /// killed once its transaction has spilled a MiB into the WAL.
+    BesideAReader,
+}
+
+fn a_killed_import_leaves_the_database_as_before_and_reruns_cleanly(how: Killed) {
     let dir = tempfile::tempdir().unwrap();
     let (db, session) = setup(dir.path());
     // a first card goes in completely
@@ -207,11 +217,14 @@ fn a_killed_import_leaves_the_database_as_before_and_reruns_cleanly() {
     );
     let before = counts(&db);
 
-    // a long card, killed once the transaction has spilled into the WAL
     let big = session_recording(1, 150);
     let big_path = write_card(dir.path(), "big.img", &big, &[]);
+    let reader = matches!(how, Killed::BesideAReader)
+        .then(|| inkine_store::Store::open(&db).expect("reader"));
     let wal = db.with_extension("db-wal");
-    let wal_at_start = std::fs::metadata(&wal).map_or(0, |m| m.len());
+    let journal = db.with_extension("db-journal");
+    let len = |p: &std::path::Path| std::fs::metadata(p).map_or(0, |m| m.len());
+    let wal_at_start = len(&wal);
     let mut child = inkine()
         .arg("--db")
         .arg(&db)
@@ -221,13 +234,25 @@ fn a_killed_import_leaves_the_database_as_before_and_reruns_cleanly() {
         .spawn()
         .unwrap();
     let deadline = Instant::now() + Duration::from_secs(60);
+    let mut journal_since: Option<Instant> = None;
     let mut killed = false;
     while Instant::now() < deadline {
         if child.try_wait().unwrap().is_some() {
             break;
         }
-        let wal_now = std::fs::metadata(&wal).map_or(0, |m| m.len());
-        if wal_now > wal_at_start + (1 << 20) {
+        let caught = match how {
+            Killed::BesideAReader => len(&wal) > wal_at_start + (1 << 20),
+            // the journal exists from the transaction's first page on; a
+            // few milliseconds later rows are being written
+            Killed::Alone if len(&journal) == 0 => {
+                journal_since = None;
+                false
+            }
+            Killed::Alone => {
+                journal_since.get_or_insert_with(Instant::now).elapsed() > Duration::from_millis(20)
+            }
+        };
+        if caught {
             child.kill().unwrap();
             killed = true;
             break;
@@ -236,6 +261,13 @@ fn a_killed_import_leaves_the_database_as_before_and_reruns_cleanly() {
     }
     let _ = child.wait();
     assert!(killed, "the import finished before it could be killed");
+    if matches!(how, Killed::Alone) {
+        assert!(
+            len(&journal) > 0,
+            "the kill left the transaction's journal for the next open to roll back"
+        );
+    }
+    drop(reader);
     assert_eq!(
         counts(&db),
         before,
@@ -254,6 +286,16 @@ fn a_killed_import_leaves_the_database_as_before_and_reruns_cleanly() {
     assert_eq!(count(&db, "RAW_COMPASS_GESTURE_DATA"), c + cs);
     assert_eq!(count(&db, "PLAYER_GESTURES"), 150);
     assert_eq!(count(&db, "IMPORTED_FILE"), 2);
+}
+
+#[test]
+fn a_killed_import_through_the_rollback_journal_leaves_the_database_as_before() {
+    a_killed_import_leaves_the_database_as_before_and_reruns_cleanly(Killed::Alone);
+}
+
+#[test]
+fn a_killed_import_beside_a_reader_leaves_the_database_as_before() {
+    a_killed_import_leaves_the_database_as_before_and_reruns_cleanly(Killed::BesideAReader);
 }
 
 #[test]
