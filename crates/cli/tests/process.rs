@@ -163,10 +163,8 @@ fn killed_then_rerun(dir: &Path, cards: &Path, images: &[String], expected: &[(S
     }
     let _ = child.wait();
     assert!(killed, "process finished before it could be killed");
-    assert!(
-        len(&journal) > 0,
-        "the kill left a transaction to roll back"
-    );
+    // the kill may land between two transactions as well as in one (the
+    // killed import test in workflow.rs checks the journal left behind)
 
     // whole cards only: every gesture-node holds all the rows it counts
     let open = inkine_store::Store::open(&db).expect("reopen rolls the journal back");
