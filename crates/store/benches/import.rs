@@ -152,6 +152,23 @@ fn bench_import(c: &mut Criterion) {
             criterion::BatchSize::PerIteration,
         );
     });
+    // what `inkine import` does when the file is its alone: the rollback
+    // journal, each page written once (the WAL's checkpoint is not timed
+    // above, but it is work the machine does)
+    group.bench_function("commit_log alone (sample rows)", |b| {
+        b.iter_batched(
+            || fresh_store(&path()),
+            |(mut store, session)| {
+                store
+                    .alone(|store| -> Result<(), inkine_store::StoreError> {
+                        commit(store, session, &log);
+                        Ok(())
+                    })
+                    .expect("alone");
+            },
+            criterion::BatchSize::PerIteration,
+        );
+    });
     group.throughput(Throughput::Elements(second.rows()));
     group.bench_function("commit_log, second node's card (sample rows)", |b| {
         b.iter_batched(
