@@ -181,6 +181,31 @@ fn bench_import(c: &mut Criterion) {
             criterion::BatchSize::PerIteration,
         );
     });
+    // as a second `inkine import` finds the file: the first card's WAL
+    // checkpointed when its command closed the database
+    group.bench_function("commit_log alone, second node's card (sample rows)", |b| {
+        b.iter_batched(
+            || {
+                let p = path();
+                let (mut store, session) = fresh_store(&p);
+                commit(&mut store, session, &log);
+                if std::env::var_os("INKINE_BENCH_MEMORY").is_none() {
+                    drop(store);
+                    store = Store::open(&p).expect("reopen");
+                }
+                (store, session)
+            },
+            |(mut store, session)| {
+                store
+                    .alone(|store| -> Result<(), inkine_store::StoreError> {
+                        commit(store, session, &second);
+                        Ok(())
+                    })
+                    .expect("alone");
+            },
+            criterion::BatchSize::PerIteration,
+        );
+    });
     group.finish();
     let mut prep = c.benchmark_group("prepare");
     prep.throughput(Throughput::Bytes(image.len() as u64));
