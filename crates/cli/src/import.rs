@@ -70,8 +70,8 @@ fn damage(log: &PreparedLog) -> Vec<String> {
 /// every core first (a file that cannot be read, or holds no valid block,
 /// stops the import before anything is written), then each is written in
 /// its own transaction, through the rollback journal when no other
-/// connection has the file open ([`Store::alone`]). `progress` is told the sample rows written so far
-/// out of the total.
+/// connection has the file open ([`Store::alone`]). `progress` is told the
+/// sample rows written so far out of the total.
 pub fn import_files(
     store: &mut Store,
     session: SessionId,

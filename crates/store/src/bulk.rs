@@ -1,6 +1,9 @@
 //! Bulk inserts: many rows per statement step, every value bound (never
 //! formatted into SQL). Sample tables take millions of rows a day; one
-//! statement step per row is what makes SQLite slow, not the B-tree.
+//! statement step per row is what makes SQLite slow, not the B-tree. Two
+//! costs of a step are avoided as well: the statement journal SQLite keeps
+//! in case a step fails halfway (the inserts are `OR ROLLBACK`), and
+//! building the statement's text (cached per thread).
 
 /// A column value of a bulk-inserted row.
 #[derive(Debug, Clone, Copy)]
@@ -34,6 +37,10 @@ pub(crate) const BATCH_ROWS: usize = 256;
 /// statements, cached. `table` and the column lists are the caller's
 /// constants, never data. Binding is a fifth of the writer's time on a day
 /// of cards, so a value the rows share is bound once, not once per row.
+///
+/// A row SQLite refuses rolls back the connection's whole transaction, not
+/// just this write: the caller's error path must end its transaction too
+/// (every writer here returns the error, and [`crate::Store::batch`] checks).
 pub(crate) fn insert_rows<'a, const C: usize>(
     tx: &rusqlite::Connection,
     table: &str,

@@ -87,7 +87,7 @@ impl Store {
         low: &[CalibSample],
     ) -> Result<()> {
         // a savepoint: its own transaction, or part of a `Store::batch`
-        let tx = self.conn.savepoint()?;
+        let tx = self.savepoint()?;
         for (table, rows) in [(CalibTable::Stream, stream), (CalibTable::Low, low)] {
             let name = table.name();
             tx.execute(

@@ -64,6 +64,9 @@ pub struct Store {
     conn: Connection,
     /// Nesting depth of bulk-write scopes (foreign-key checks off).
     bulk_depth: u32,
+    /// Inside a [`Store::batch`]: the writers' savepoints belong to its
+    /// transaction, and none may start a transaction of its own.
+    in_batch: bool,
 }
 
 impl Store {
@@ -114,6 +117,7 @@ impl Store {
             checkpointer: None,
             conn,
             bulk_depth: 0,
+            in_batch: false,
         }))
     }
 
@@ -129,6 +133,7 @@ impl Store {
             checkpointer: None,
             conn,
             bulk_depth: 0,
+            in_batch: false,
         };
         store.migrate(target)?;
         Ok(store)
@@ -163,7 +168,10 @@ impl Store {
     ) -> std::result::Result<T, E> {
         let sql = |e: rusqlite::Error| E::from(e.into());
         self.conn.execute_batch("BEGIN").map_err(sql)?;
-        match work(self) {
+        let outer = std::mem::replace(&mut self.in_batch, true);
+        let done = work(self);
+        self.in_batch = outer;
+        match done {
             Ok(_) if self.conn.is_autocommit() => Err(E::from(StoreError::BatchUndone)),
             Ok(v) => {
                 self.conn.execute_batch("COMMIT").map_err(sql)?;
@@ -175,6 +183,17 @@ impl Store {
                 Err(e)
             }
         }
+    }
+
+    /// A savepoint for one writer: its own transaction, or a part of the
+    /// [`Store::batch`] around it. Refused in a batch whose transaction a
+    /// failed write has undone, so that nothing after the failure commits
+    /// on its own.
+    pub(crate) fn savepoint(&mut self) -> Result<rusqlite::Savepoint<'_>> {
+        if self.in_batch && self.conn.is_autocommit() {
+            return Err(StoreError::BatchUndone);
+        }
+        Ok(self.conn.savepoint()?)
     }
 
     /// Runs `work` with the database file to this connection alone, for a
@@ -537,11 +556,14 @@ mod tests {
                     .conn
                     .execute("INSERT OR ROLLBACK INTO NODE_DATA (NODE_ID) VALUES (3)", []);
                 assert!(refused.is_err());
+                // nor does a write after the failure commit on its own
+                let after = s.replace_calibrated(g, 3, &rows[..2], &[]);
+                assert!(matches!(after, Err(StoreError::BatchUndone)), "{after:?}");
                 Ok(())
             })
         });
         assert!(matches!(swallowed, Err(StoreError::BatchUndone)));
-        assert_eq!(stored(&store), 3, "the undone batch's write is gone");
+        assert_eq!(stored(&store), 3, "the undone batch's writes are gone");
     }
 
     #[test]

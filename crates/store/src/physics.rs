@@ -216,7 +216,7 @@ impl Store {
         peaks: &[SegmentPeakRow],
     ) -> Result<()> {
         // a savepoint: its own transaction, or part of a `Store::batch`
-        let tx = self.conn.savepoint()?;
+        let tx = self.savepoint()?;
         for table in [
             "GESTURE_PHYSICS",
             "SWING_METADATA",

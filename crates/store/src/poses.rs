@@ -66,7 +66,7 @@ impl Store {
     /// [`Store::replace_poses`]'s transaction, its parent checked.
     fn write_poses(&mut self, gesture: GestureId, segments: &[SegmentPoseSeries]) -> Result<()> {
         // a savepoint: its own transaction, or part of a `Store::batch`
-        let tx = self.conn.savepoint()?;
+        let tx = self.savepoint()?;
         tx.execute(
             "DELETE FROM SEGMENT_POSE WHERE PLAYER_GESTURES_SEQ_ID = ?1",
             [gesture.0],
