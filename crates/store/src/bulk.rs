@@ -44,38 +44,78 @@ pub(crate) const BATCH_ROWS: usize = 256;
 pub(crate) fn insert_rows<'a, const C: usize>(
     tx: &rusqlite::Connection,
     table: &str,
+    shared: (&str, &[Cell<'a>]),
+    columns: &str,
+    rows: impl Iterator<Item = [Cell<'a>; C]>,
+) -> rusqlite::Result<()> {
+    insert_into(tx, table, shared, None, columns, rows)
+}
+
+/// [`insert_rows`] for rows numbered 0, 1, 2… in `number_column` (a
+/// gesture-node's sample index): the number is not bound per row but as
+/// the first row's number once per statement, each row adding its place in
+/// the statement to it. One value fewer to bind per row of millions.
+pub(crate) fn insert_numbered_rows<'a, const C: usize>(
+    tx: &rusqlite::Connection,
+    table: &str,
+    shared: (&str, &[Cell<'a>]),
+    number_column: &str,
+    columns: &str,
+    rows: impl Iterator<Item = [Cell<'a>; C]>,
+) -> rusqlite::Result<()> {
+    insert_into(tx, table, shared, Some(number_column), columns, rows)
+}
+
+fn insert_into<'a, const C: usize>(
+    tx: &rusqlite::Connection,
+    table: &str,
     (shared_columns, shared): (&str, &[Cell<'a>]),
+    numbered: Option<&str>,
     columns: &str,
     rows: impl Iterator<Item = [Cell<'a>; C]>,
 ) -> rusqlite::Result<()> {
     let s = shared.len();
-    let batch_sql = insert_sql(table, shared_columns, s, columns, C, BATCH_ROWS);
-    let single_sql = insert_sql(table, shared_columns, s, columns, C, 1);
-    let mut batch = tx.prepare_cached(&batch_sql)?;
-    let mut single = tx.prepare_cached(&single_sql)?;
+    // the statement's own parameters: the shared values, then the first number
+    let own = s + usize::from(numbered.is_some());
+    let shape = Shape {
+        table,
+        shared_columns,
+        shared: s,
+        numbered,
+        columns,
+        per_row: C,
+    };
+    let mut batch = tx.prepare_cached(&insert_sql(&shape, BATCH_ROWS))?;
+    let mut single = tx.prepare_cached(&insert_sql(&shape, 1))?;
+    for (i, v) in shared.iter().enumerate() {
+        batch.raw_bind_parameter(i + 1, v)?;
+        single.raw_bind_parameter(i + 1, v)?;
+    }
     let mut pending: Vec<[Cell<'a>; C]> = Vec::with_capacity(BATCH_ROWS);
+    let mut written: i64 = 0;
     let mut flush = |pending: &mut Vec<[Cell<'a>; C]>, full: bool| -> rusqlite::Result<()> {
         if full {
-            for (i, v) in shared.iter().enumerate() {
-                batch.raw_bind_parameter(i + 1, v)?;
+            if numbered.is_some() {
+                batch.raw_bind_parameter(s + 1, written)?;
             }
             for (r, row) in pending.iter().enumerate() {
                 for (c, v) in row.iter().enumerate() {
-                    batch.raw_bind_parameter(s + r * C + c + 1, v)?;
+                    batch.raw_bind_parameter(own + r * C + c + 1, v)?;
                 }
             }
             batch.raw_execute()?;
         } else {
-            for (i, v) in shared.iter().enumerate() {
-                single.raw_bind_parameter(i + 1, v)?;
-            }
-            for row in pending.iter() {
+            for (k, row) in pending.iter().enumerate() {
+                if numbered.is_some() {
+                    single.raw_bind_parameter(s + 1, written + k as i64)?;
+                }
                 for (c, v) in row.iter().enumerate() {
-                    single.raw_bind_parameter(s + c + 1, v)?;
+                    single.raw_bind_parameter(own + c + 1, v)?;
                 }
                 single.raw_execute()?;
             }
         }
+        written += pending.len() as i64;
         pending.clear();
         Ok(())
     };
@@ -88,58 +128,90 @@ pub(crate) fn insert_rows<'a, const C: usize>(
     flush(&mut pending, false)
 }
 
-/// The text of a multi-row INSERT of `n` rows: `s` shared parameters
-/// first, then `c` per row. `OR ROLLBACK`, because a bulk write that fails
-/// fails its whole transaction anyway: without it SQLite keeps a statement
-/// journal for every step, in case a row in the middle of the step is
-/// refused, which copied the B-tree's last pages at every step.
+/// The columns of a bulk insert, which decide its statement's text.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Shape<'s> {
+    table: &'s str,
+    shared_columns: &'s str,
+    /// Values every row shares, bound first.
+    shared: usize,
+    /// The row number column, if the rows are numbered.
+    numbered: Option<&'s str>,
+    columns: &'s str,
+    /// Values bound per row.
+    per_row: usize,
+}
+
+/// The text of a multi-row INSERT of `n` rows of `shape`: the shared
+/// parameters first, then the first row's number (if numbered), then each
+/// row's own. `OR ROLLBACK`, because a bulk write that fails fails its whole
+/// transaction anyway: without it SQLite keeps a statement journal for
+/// every step, in case a row in the middle of the step is refused, which
+/// copied the B-tree's last pages at every step.
 ///
 /// The texts are cached per thread: each is tens of kilobytes of thousands
 /// of formatted parameters, and a day of cards makes thousands of bulk
 /// writes of a few table shapes.
-fn insert_sql(
-    table: &str,
-    shared_columns: &str,
-    s: usize,
-    columns: &str,
-    c: usize,
-    n: usize,
-) -> std::rc::Rc<str> {
-    type Key = (String, String, usize, String, usize, usize);
+fn insert_sql(shape: &Shape<'_>, n: usize) -> std::rc::Rc<str> {
+    type Key = (String, String, usize, Option<String>, String, usize, usize);
     thread_local! {
         static TEXTS: std::cell::RefCell<Vec<(Key, std::rc::Rc<str>)>> =
             const { std::cell::RefCell::new(Vec::new()) };
     }
+    let same = |(t, sc, s, nb, co, c, nn): &Key| {
+        let key = Shape {
+            table: t,
+            shared_columns: sc,
+            shared: *s,
+            numbered: nb.as_deref(),
+            columns: co,
+            per_row: *c,
+        };
+        key == *shape && *nn == n
+    };
     TEXTS.with_borrow_mut(|texts| {
-        let found = texts.iter().find(|((t, sc, ss, co, cc, nn), _)| {
-            (t.as_str(), sc.as_str(), *ss, co.as_str(), *cc, *nn)
-                == (table, shared_columns, s, columns, c, n)
-        });
-        if let Some((_, text)) = found {
+        if let Some((_, text)) = texts.iter().find(|(key, _)| same(key)) {
             return text.clone();
         }
+        let s = shape.shared;
+        let own = s + usize::from(shape.numbered.is_some());
+        let c = shape.per_row;
         let prefix: String = (1..=s).map(|i| format!("?{i},")).collect();
         let tuples: Vec<String> = (0..n)
             .map(|r| {
-                let own: Vec<String> = (0..c).map(|k| format!("?{}", s + r * c + k + 1)).collect();
-                format!("({prefix}{})", own.join(","))
+                let number = match (shape.numbered, r) {
+                    (None, _) => String::new(),
+                    (Some(_), 0) => format!("?{},", s + 1),
+                    (Some(_), r) => format!("?{} + {r},", s + 1),
+                };
+                let values: Vec<String> = (0..c)
+                    .map(|k| format!("?{}", own + r * c + k + 1))
+                    .collect();
+                format!("({prefix}{number}{})", values.join(","))
             })
             .collect();
-        let all = if s == 0 {
-            columns.to_string()
-        } else {
-            format!("{shared_columns}, {columns}")
-        };
+        let all: Vec<&str> = [
+            Some(shape.shared_columns),
+            shape.numbered,
+            Some(shape.columns),
+        ]
+        .into_iter()
+        .flatten()
+        .filter(|c| !c.is_empty())
+        .collect();
         let text: std::rc::Rc<str> = format!(
-            "INSERT OR ROLLBACK INTO {table} ({all}) VALUES {}",
+            "INSERT OR ROLLBACK INTO {} ({}) VALUES {}",
+            shape.table,
+            all.join(", "),
             tuples.join(",")
         )
         .into();
         let key = (
-            table.to_string(),
-            shared_columns.to_string(),
+            shape.table.to_string(),
+            shape.shared_columns.to_string(),
             s,
-            columns.to_string(),
+            shape.numbered.map(str::to_string),
+            shape.columns.to_string(),
             c,
             n,
         );
@@ -239,19 +311,51 @@ mod tests {
     }
 
     #[test]
+    fn numbered_rows_count_from_zero_across_steps() {
+        let conn = table();
+        let n = BATCH_ROWS * 2 + 3;
+        let rows = (0..n).map(|k| [Cell::Real(k as f64 * 2.0)]);
+        insert_numbered_rows(&conn, "T", ("G", &[Cell::Int(4)]), "K", "V", rows).unwrap();
+        let mut stmt = conn.prepare("SELECT G, K, V FROM T ORDER BY K").unwrap();
+        let got: Vec<(i64, i64, f64)> = stmt
+            .query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))
+            .unwrap()
+            .collect::<rusqlite::Result<_>>()
+            .unwrap();
+        assert_eq!(got.len(), n);
+        for (k, (g, number, v)) in got.into_iter().enumerate() {
+            assert_eq!((g, number, v), (4, k as i64, k as f64 * 2.0));
+        }
+    }
+
+    fn shape<'s>(table: &'s str, numbered: Option<&'s str>) -> Shape<'s> {
+        Shape {
+            table,
+            shared_columns: "G",
+            shared: 1,
+            numbered,
+            columns: "K, V",
+            per_row: 2,
+        }
+    }
+
+    #[test]
     fn each_shape_has_its_own_text() {
-        let a = insert_sql("T", "G", 1, "K, V", 2, 2);
-        let b = insert_sql("T", "G", 1, "K, V", 2, 1);
-        let c = insert_sql("U", "G", 1, "K, V", 2, 2);
+        let a = insert_sql(&shape("T", None), 2);
+        let b = insert_sql(&shape("T", None), 1);
+        let c = insert_sql(&shape("U", None), 2);
+        let d = insert_sql(&shape("T", Some("N")), 3);
         assert_eq!(
             &*a,
             "INSERT OR ROLLBACK INTO T (G, K, V) VALUES (?1,?2,?3),(?1,?4,?5)"
         );
         assert_eq!(&*b, "INSERT OR ROLLBACK INTO T (G, K, V) VALUES (?1,?2,?3)");
         assert!(c.starts_with("INSERT OR ROLLBACK INTO U "));
-        assert!(std::rc::Rc::ptr_eq(
-            &a,
-            &insert_sql("T", "G", 1, "K, V", 2, 2)
-        ));
+        assert_eq!(
+            &*d,
+            "INSERT OR ROLLBACK INTO T (G, N, K, V) VALUES \
+             (?1,?2,?3,?4),(?1,?2 + 1,?5,?6),(?1,?2 + 2,?7,?8)"
+        );
+        assert!(std::rc::Rc::ptr_eq(&a, &insert_sql(&shape("T", None), 2)));
     }
 }

@@ -2,7 +2,7 @@
 //! gesture's raw samples after the node's calibration, in SI units.
 
 use crate::Store;
-use crate::bulk::{Cell, insert_rows, with_parents_checked};
+use crate::bulk::{Cell, insert_numbered_rows, with_parents_checked};
 use crate::error::{Result, StoreError};
 use crate::model::*;
 use rusqlite::params;
@@ -39,8 +39,9 @@ impl CalibTable {
     }
 }
 
-/// The columns both calibrated tables share.
-const COLUMNS: &str = "SAMPLE_INDEX, BASE_TIME_S, ACC_X_M_S2, ACC_Y_M_S2, ACC_Z_M_S2, \
+/// The columns both calibrated tables share, after the sample index that
+/// numbers a gesture-node's rows.
+const COLUMNS: &str = "BASE_TIME_S, ACC_X_M_S2, ACC_Y_M_S2, ACC_Z_M_S2, \
     GYRO_X_RAD_S, GYRO_Y_RAD_S, GYRO_Z_RAD_S";
 
 /// The columns every row of a gesture-node shares.
@@ -96,9 +97,8 @@ impl Store {
             )?;
             let owner = [Cell::Int(gesture.0), Cell::Int(i64::from(node))];
             let owner = (OWNER_COLUMNS, &owner[..]);
-            let row = |i: usize, s: &CalibSample| {
+            let row = |s: &CalibSample| {
                 [
-                    Cell::Int(i as i64),
                     Cell::Real(s.base_time_s),
                     Cell::Real(s.acc_m_s2[0]),
                     Cell::Real(s.acc_m_s2[1]),
@@ -108,27 +108,22 @@ impl Store {
                     Cell::Real(s.gyro_rad_s[2]),
                 ]
             };
+            let number = "SAMPLE_INDEX";
             if table == CalibTable::Stream {
-                insert_rows(
+                insert_numbered_rows(
                     &tx,
                     name,
                     owner,
+                    number,
                     &format!("{COLUMNS}, FLAGS"),
-                    rows.iter().enumerate().map(|(i, s)| {
-                        let r = row(i, s);
-                        let mut all = [Cell::Int(i64::from(s.flags)); 9];
-                        all[..8].copy_from_slice(&r);
+                    rows.iter().map(|s| {
+                        let mut all = [Cell::Int(i64::from(s.flags)); 8];
+                        all[..7].copy_from_slice(&row(s));
                         all
                     }),
                 )?;
             } else {
-                insert_rows(
-                    &tx,
-                    name,
-                    owner,
-                    COLUMNS,
-                    rows.iter().enumerate().map(|(i, s)| row(i, s)),
-                )?;
+                insert_numbered_rows(&tx, name, owner, number, COLUMNS, rows.iter().map(row))?;
             }
         }
         tx.commit()?;

@@ -16,7 +16,7 @@
 //! written in one transaction, a process killed mid-import leaves the
 //! database as it was before that file.
 
-use crate::bulk::{Cell, insert_rows, with_parents_checked};
+use crate::bulk::{Cell, insert_numbered_rows, with_parents_checked};
 use crate::error::{Result, StoreError};
 use crate::framing::{FramingParams, Marker, Window, window_of, windows};
 use crate::model::*;
@@ -635,14 +635,16 @@ impl Store {
 /// The columns every row of a gesture-node shares in the raw tables.
 const OWNER_COLUMNS: &str = "IMPORT_ID, PLAYER_GESTURES_SEQ_ID, NODE_ID";
 
-const IMU_COLUMNS: &str = "SAMPLE_INDEX, NODE_TIME_MS, BASE_TIME_S, GYRO_PITCH_COUNTS, \
-    GYRO_ROLL_COUNTS, GYRO_YAW_COUNTS, ACC_X_COUNTS, ACC_Y_COUNTS, ACC_Z_COUNTS";
+/// Numbers each gesture-node's rows of every sample table.
+const NUMBER_COLUMN: &str = "SAMPLE_INDEX";
 
-fn imu_rows(rows: &[(f64, RawImuSample)]) -> impl Iterator<Item = [Cell<'static>; 9]> + '_ {
-    rows.iter().enumerate().map(move |(i, (t, s))| {
+const IMU_COLUMNS: &str = "NODE_TIME_MS, BASE_TIME_S, GYRO_PITCH_COUNTS, GYRO_ROLL_COUNTS, \
+    GYRO_YAW_COUNTS, ACC_X_COUNTS, ACC_Y_COUNTS, ACC_Z_COUNTS";
+
+fn imu_rows(rows: &[(f64, RawImuSample)]) -> impl Iterator<Item = [Cell<'static>; 8]> + '_ {
+    rows.iter().map(move |(t, s)| {
         let c = |v: u16| Cell::Int(i64::from(v));
         [
-            Cell::Int(i as i64),
             Cell::Int(s.node_time_ms as i64),
             Cell::Real(*t),
             c(s.gyro_counts[0]),
@@ -668,33 +670,34 @@ fn write_samples(
         Cell::Int(i64::from(node)),
     ];
     let owner = (OWNER_COLUMNS, &owner[..]);
-    insert_rows(
+    insert_numbered_rows(
         tx,
         "RAW_GESTURE_DATA",
         owner,
+        NUMBER_COLUMN,
         IMU_COLUMNS,
         imu_rows(&s.high),
     )?;
-    insert_rows(
+    insert_numbered_rows(
         tx,
         "RAW_LOW_GESTURE_DATA",
         owner,
+        NUMBER_COLUMN,
         IMU_COLUMNS,
         imu_rows(&s.low),
     )?;
-    insert_rows(
+    insert_numbered_rows(
         tx,
         "RAW_COMPASS_GESTURE_DATA",
         owner,
-        "SAMPLE_INDEX, SAMPLE_NUMBER, NODE_TIME_MS, BASE_TIME_S, HEADING_DECIDEG, \
-         PITCH_DECIDEG, ROLL_DECIDEG",
-        s.compass.iter().enumerate().map(|(i, (t, c))| {
+        NUMBER_COLUMN,
+        "SAMPLE_NUMBER, NODE_TIME_MS, BASE_TIME_S, HEADING_DECIDEG, PITCH_DECIDEG, ROLL_DECIDEG",
+        s.compass.iter().map(|(t, c)| {
             // the thesis' sample number: the high-range sample this reading sits at
             let sample_number = s
                 .high
                 .partition_point(|h| h.1.node_time_ms < c.node_time_ms);
             [
-                Cell::Int(i as i64),
                 Cell::Int(sample_number as i64),
                 Cell::Int(c.node_time_ms as i64),
                 Cell::Real(*t),
@@ -704,14 +707,14 @@ fn write_samples(
             ]
         }),
     )?;
-    insert_rows(
+    insert_numbered_rows(
         tx,
         "RAW_MAG_GESTURE_DATA",
         owner,
-        "SAMPLE_INDEX, NODE_TIME_MS, BASE_TIME_S, MAG_X_COUNTS, MAG_Y_COUNTS, MAG_Z_COUNTS",
-        s.mag.iter().enumerate().map(|(i, (t, m))| {
+        NUMBER_COLUMN,
+        "NODE_TIME_MS, BASE_TIME_S, MAG_X_COUNTS, MAG_Y_COUNTS, MAG_Z_COUNTS",
+        s.mag.iter().map(|(t, m)| {
             [
-                Cell::Int(i as i64),
                 Cell::Int(m.node_time_ms as i64),
                 Cell::Real(*t),
                 Cell::Int(i64::from(m.mag_counts[0])),

@@ -3,7 +3,7 @@
 //! `SESSION_SEGMENT_METADATA`): written by `inkine fuse`, read by
 //! `inkine stats`.
 
-use crate::bulk::{Cell, insert_rows, with_parents_checked};
+use crate::bulk::{Cell, insert_numbered_rows, insert_rows, with_parents_checked};
 use crate::error::{Result, StoreError};
 use crate::model::{GestureId, Segment, SessionId};
 use crate::{Store, sessions};
@@ -233,33 +233,59 @@ impl Store {
                 Cell::Int(joint_index as i64),
                 Cell::Text(&j.joint),
             ];
-            insert_rows(
-                &tx,
-                "GESTURE_PHYSICS",
-                ("PLAYER_GESTURES_SEQ_ID, JOINT_INDEX, JOINT", &owner[..]),
-                "SAMPLE_INDEX, BASE_TIME_S, FORCE_X_N, FORCE_Y_N, FORCE_Z_N, TORQUE_X_N_M, \
+            let shared = ("PLAYER_GESTURES_SEQ_ID, JOINT_INDEX, JOINT", &owner[..]);
+            let columns = "BASE_TIME_S, FORCE_X_N, FORCE_Y_N, FORCE_Z_N, TORQUE_X_N_M, \
                  TORQUE_Y_N_M, TORQUE_Z_N_M, IMPULSE_X_N_S, IMPULSE_Y_N_S, IMPULSE_Z_N_S, \
-                 ANGLE_X_RAD, ANGLE_Y_RAD, ANGLE_Z_RAD",
-                j.samples.iter().map(|s| {
-                    let r = Cell::Real;
-                    [
-                        Cell::Int(i64::from(s.sample_index)),
-                        r(s.base_time_s),
-                        r(s.force_n[0]),
-                        r(s.force_n[1]),
-                        r(s.force_n[2]),
-                        r(s.torque_n_m[0]),
-                        r(s.torque_n_m[1]),
-                        r(s.torque_n_m[2]),
-                        r(s.impulse_n_s[0]),
-                        r(s.impulse_n_s[1]),
-                        r(s.impulse_n_s[2]),
-                        r(s.angle_rad[0]),
-                        r(s.angle_rad[1]),
-                        r(s.angle_rad[2]),
-                    ]
-                }),
-            )?;
+                 ANGLE_X_RAD, ANGLE_Y_RAD, ANGLE_Z_RAD";
+            let values = |s: &JointSample| {
+                let r = Cell::Real;
+                [
+                    r(s.base_time_s),
+                    r(s.force_n[0]),
+                    r(s.force_n[1]),
+                    r(s.force_n[2]),
+                    r(s.torque_n_m[0]),
+                    r(s.torque_n_m[1]),
+                    r(s.torque_n_m[2]),
+                    r(s.impulse_n_s[0]),
+                    r(s.impulse_n_s[1]),
+                    r(s.impulse_n_s[2]),
+                    r(s.angle_rad[0]),
+                    r(s.angle_rad[1]),
+                    r(s.angle_rad[2]),
+                ]
+            };
+            // a fused series is numbered 0, 1, 2…; any other numbering is
+            // stored as given
+            let numbered = j
+                .samples
+                .iter()
+                .enumerate()
+                .all(|(k, s)| s.sample_index as usize == k);
+            if numbered {
+                let rows = j.samples.iter().map(values);
+                insert_numbered_rows(
+                    &tx,
+                    "GESTURE_PHYSICS",
+                    shared,
+                    "SAMPLE_INDEX",
+                    columns,
+                    rows,
+                )?;
+            } else {
+                let rows = j.samples.iter().map(|s| {
+                    let mut all = [Cell::Int(i64::from(s.sample_index)); 14];
+                    all[1..].copy_from_slice(&values(s));
+                    all
+                });
+                insert_rows(
+                    &tx,
+                    "GESTURE_PHYSICS",
+                    shared,
+                    &format!("SAMPLE_INDEX, {columns}"),
+                    rows,
+                )?;
+            }
         }
         let lp = stats.low_passed;
         tx.execute(
@@ -689,14 +715,16 @@ mod tests {
             impulse_n_s: [0.001, 0.002, 0.003],
             angle_rad: [0.1, 0.2, 0.3],
         };
+        // numbered from 0 over more than a statement's rows, and numbered
+        // otherwise (stored as given)
         let joints = vec![
             JointSeries {
                 joint: "shoulder".into(),
-                samples: (0..10).map(sample).collect(),
+                samples: (0..300).map(sample).collect(),
             },
             JointSeries {
                 joint: "elbow".into(),
-                samples: (0..10).map(sample).collect(),
+                samples: (5..15).map(sample).collect(),
             },
         ];
         let peaks = vec![SegmentPeakRow {
@@ -734,7 +762,7 @@ mod tests {
                 .unwrap()
                 .1
         };
-        assert_eq!(count("GESTURE_PHYSICS"), 20);
+        assert_eq!(count("GESTURE_PHYSICS"), 310);
         assert_eq!(count("SWING_SEGMENT_METADATA"), 1);
         assert_eq!(s.session_summary(session).unwrap(), None);
         let summary = SessionPitchSummary {
