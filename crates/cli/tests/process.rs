@@ -7,7 +7,7 @@ mod common;
 
 use common::*;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// A database with the simulated pitcher, the models of `models` of the
 /// five nodes, and a session placing them; returns (db, session id).
@@ -139,29 +139,12 @@ fn killed_then_rerun(dir: &Path, cards: &Path, images: &[String], expected: &[(S
     let (db, session) = ready(dir, "killed.db", cards, &[1, 2, 3, 4, 5]);
     let mut process = vec!["process", "--session", &session];
     process.extend(images.iter().map(String::as_str));
-    let journal = db.with_extension("db-journal");
-    let len = |p: &Path| std::fs::metadata(p).map_or(0, |m| m.len());
-    let mut child = inkine()
-        .arg("--db")
-        .arg(&db)
-        .args(&process)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(120);
-    let (mut since, mut killed): (Option<Instant>, bool) = (None, false);
-    while Instant::now() < deadline && child.try_wait().unwrap().is_none() {
-        if len(&journal) == 0 {
-            since = None;
-        } else if since.get_or_insert_with(Instant::now).elapsed() > Duration::from_millis(20) {
-            child.kill().unwrap();
-            killed = true;
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    let _ = child.wait();
+    let killed = kill_when(
+        &db,
+        &process,
+        Duration::from_secs(120),
+        journal_held(&db, Duration::from_millis(20)),
+    );
     assert!(killed, "process finished before it could be killed");
     // the kill may land between two transactions as well as in one (the
     // killed import test in workflow.rs checks the journal left behind)

@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 #[test]
 fn full_workflow_inspect_import_reimport() {
@@ -222,48 +222,24 @@ fn a_killed_import_leaves_the_database_as_before_and_reruns_cleanly(how: Killed)
     let reader = matches!(how, Killed::BesideAReader)
         .then(|| inkine_store::Store::open(&db).expect("reader"));
     let wal = db.with_extension("db-wal");
-    let journal = db.with_extension("db-journal");
-    let len = |p: &std::path::Path| std::fs::metadata(p).map_or(0, |m| m.len());
-    let wal_at_start = len(&wal);
-    let mut child = inkine()
-        .arg("--db")
-        .arg(&db)
-        .args(["import", "--session", &session, big_path.to_str().unwrap()])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    let mut journal_since: Option<Instant> = None;
-    let mut killed = false;
-    while Instant::now() < deadline {
-        if child.try_wait().unwrap().is_some() {
-            break;
-        }
-        let caught = match how {
-            Killed::BesideAReader => len(&wal) > wal_at_start + (1 << 20),
-            // the journal exists from the transaction's first page on; a
-            // few milliseconds later rows are being written
-            Killed::Alone if len(&journal) == 0 => {
-                journal_since = None;
-                false
-            }
-            Killed::Alone => {
-                journal_since.get_or_insert_with(Instant::now).elapsed() > Duration::from_millis(20)
-            }
-        };
-        if caught {
-            child.kill().unwrap();
-            killed = true;
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    let _ = child.wait();
+    let wal_at_start = file_len(&wal);
+    let import = ["import", "--session", &session, big_path.to_str().unwrap()];
+    let killed = match how {
+        Killed::BesideAReader => kill_when(&db, &import, Duration::from_secs(60), || {
+            file_len(&wal) > wal_at_start + (1 << 20)
+        }),
+        // a few milliseconds into the transaction, rows are being written
+        Killed::Alone => kill_when(
+            &db,
+            &import,
+            Duration::from_secs(60),
+            journal_held(&db, Duration::from_millis(20)),
+        ),
+    };
     assert!(killed, "the import finished before it could be killed");
     if matches!(how, Killed::Alone) {
         assert!(
-            len(&journal) > 0,
+            file_len(&db.with_extension("db-journal")) > 0,
             "the kill left the transaction's journal for the next open to roll back"
         );
     }

@@ -125,6 +125,17 @@ fn commit(store: &mut Store, session: inkine_store::SessionId, log: &PreparedLog
     }
 }
 
+/// [`commit`] through the rollback journal, as `inkine import` writes a
+/// file that is its alone.
+fn commit_alone(store: &mut Store, session: inkine_store::SessionId, log: &PreparedLog) {
+    store
+        .alone(|store| -> Result<(), inkine_store::StoreError> {
+            commit(store, session, log);
+            Ok(())
+        })
+        .expect("alone");
+}
+
 fn bench_import(c: &mut Criterion) {
     let image = synthetic_log(40, 1);
     let log = prepare_log_bytes("bench.log", &image, &FramingParams::default()).expect("decodes");
@@ -158,14 +169,7 @@ fn bench_import(c: &mut Criterion) {
     group.bench_function("commit_log alone (sample rows)", |b| {
         b.iter_batched(
             || fresh_store(&path()),
-            |(mut store, session)| {
-                store
-                    .alone(|store| -> Result<(), inkine_store::StoreError> {
-                        commit(store, session, &log);
-                        Ok(())
-                    })
-                    .expect("alone");
-            },
+            |(mut store, session)| commit_alone(&mut store, session, &log),
             criterion::BatchSize::PerIteration,
         );
     });
@@ -195,14 +199,7 @@ fn bench_import(c: &mut Criterion) {
                 }
                 (store, session)
             },
-            |(mut store, session)| {
-                store
-                    .alone(|store| -> Result<(), inkine_store::StoreError> {
-                        commit(store, session, &second);
-                        Ok(())
-                    })
-                    .expect("alone");
-            },
+            |(mut store, session)| commit_alone(&mut store, session, &second),
             criterion::BatchSize::PerIteration,
         );
     });

@@ -51,6 +51,10 @@ pub(crate) fn insert_rows<'a, const C: usize>(
     insert_into(tx, table, shared, None, columns, rows)
 }
 
+/// The column that numbers a gesture-node's rows in every sample and
+/// results table.
+pub(crate) const SAMPLE_INDEX: &str = "SAMPLE_INDEX";
+
 /// [`insert_rows`] for rows numbered 0, 1, 2… in `number_column` (a
 /// gesture-node's sample index): the number is not bound per row but as
 /// the first row's number once per statement, each row adding its place in

@@ -2,7 +2,7 @@
 //! gesture's raw samples after the node's calibration, in SI units.
 
 use crate::Store;
-use crate::bulk::{Cell, insert_numbered_rows, with_parents_checked};
+use crate::bulk::{Cell, SAMPLE_INDEX, insert_numbered_rows, with_parents_checked};
 use crate::error::{Result, StoreError};
 use crate::model::*;
 use rusqlite::params;
@@ -108,13 +108,12 @@ impl Store {
                     Cell::Real(s.gyro_rad_s[2]),
                 ]
             };
-            let number = "SAMPLE_INDEX";
             if table == CalibTable::Stream {
                 insert_numbered_rows(
                     &tx,
                     name,
                     owner,
-                    number,
+                    SAMPLE_INDEX,
                     &format!("{COLUMNS}, FLAGS"),
                     rows.iter().map(|s| {
                         let mut all = [Cell::Int(i64::from(s.flags)); 8];
@@ -123,7 +122,14 @@ impl Store {
                     }),
                 )?;
             } else {
-                insert_numbered_rows(&tx, name, owner, number, COLUMNS, rows.iter().map(row))?;
+                insert_numbered_rows(
+                    &tx,
+                    name,
+                    owner,
+                    SAMPLE_INDEX,
+                    COLUMNS,
+                    rows.iter().map(row),
+                )?;
             }
         }
         tx.commit()?;

@@ -16,7 +16,7 @@
 //! written in one transaction, a process killed mid-import leaves the
 //! database as it was before that file.
 
-use crate::bulk::{Cell, insert_numbered_rows, with_parents_checked};
+use crate::bulk::{Cell, SAMPLE_INDEX, insert_numbered_rows, with_parents_checked};
 use crate::error::{Result, StoreError};
 use crate::framing::{FramingParams, Marker, Window, window_of, windows};
 use crate::model::*;
@@ -635,9 +635,6 @@ impl Store {
 /// The columns every row of a gesture-node shares in the raw tables.
 const OWNER_COLUMNS: &str = "IMPORT_ID, PLAYER_GESTURES_SEQ_ID, NODE_ID";
 
-/// Numbers each gesture-node's rows of every sample table.
-const NUMBER_COLUMN: &str = "SAMPLE_INDEX";
-
 const IMU_COLUMNS: &str = "NODE_TIME_MS, BASE_TIME_S, GYRO_PITCH_COUNTS, GYRO_ROLL_COUNTS, \
     GYRO_YAW_COUNTS, ACC_X_COUNTS, ACC_Y_COUNTS, ACC_Z_COUNTS";
 
@@ -674,7 +671,7 @@ fn write_samples(
         tx,
         "RAW_GESTURE_DATA",
         owner,
-        NUMBER_COLUMN,
+        SAMPLE_INDEX,
         IMU_COLUMNS,
         imu_rows(&s.high),
     )?;
@@ -682,7 +679,7 @@ fn write_samples(
         tx,
         "RAW_LOW_GESTURE_DATA",
         owner,
-        NUMBER_COLUMN,
+        SAMPLE_INDEX,
         IMU_COLUMNS,
         imu_rows(&s.low),
     )?;
@@ -690,7 +687,7 @@ fn write_samples(
         tx,
         "RAW_COMPASS_GESTURE_DATA",
         owner,
-        NUMBER_COLUMN,
+        SAMPLE_INDEX,
         "SAMPLE_NUMBER, NODE_TIME_MS, BASE_TIME_S, HEADING_DECIDEG, PITCH_DECIDEG, ROLL_DECIDEG",
         s.compass.iter().map(|(t, c)| {
             // the thesis' sample number: the high-range sample this reading sits at
@@ -711,7 +708,7 @@ fn write_samples(
         tx,
         "RAW_MAG_GESTURE_DATA",
         owner,
-        NUMBER_COLUMN,
+        SAMPLE_INDEX,
         "NODE_TIME_MS, BASE_TIME_S, MAG_X_COUNTS, MAG_Y_COUNTS, MAG_Z_COUNTS",
         s.mag.iter().map(|(t, m)| {
             [

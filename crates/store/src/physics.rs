@@ -3,7 +3,7 @@
 //! `SESSION_SEGMENT_METADATA`): written by `inkine fuse`, read by
 //! `inkine stats`.
 
-use crate::bulk::{Cell, insert_numbered_rows, insert_rows, with_parents_checked};
+use crate::bulk::{Cell, SAMPLE_INDEX, insert_numbered_rows, insert_rows, with_parents_checked};
 use crate::error::{Result, StoreError};
 use crate::model::{GestureId, Segment, SessionId};
 use crate::{Store, sessions};
@@ -264,14 +264,7 @@ impl Store {
                 .all(|(k, s)| s.sample_index as usize == k);
             if numbered {
                 let rows = j.samples.iter().map(values);
-                insert_numbered_rows(
-                    &tx,
-                    "GESTURE_PHYSICS",
-                    shared,
-                    "SAMPLE_INDEX",
-                    columns,
-                    rows,
-                )?;
+                insert_numbered_rows(&tx, "GESTURE_PHYSICS", shared, SAMPLE_INDEX, columns, rows)?;
             } else {
                 let rows = j.samples.iter().map(|s| {
                     let mut all = [Cell::Int(i64::from(s.sample_index)); 14];
@@ -282,7 +275,7 @@ impl Store {
                     &tx,
                     "GESTURE_PHYSICS",
                     shared,
-                    &format!("SAMPLE_INDEX, {columns}"),
+                    &format!("{SAMPLE_INDEX}, {columns}"),
                     rows,
                 )?;
             }

@@ -397,3 +397,55 @@ pub fn refused_card(
     refused(db, &["import", "--session", session, good, card], what);
     refused(db, &["log", "inspect", card], inspect);
 }
+
+/// A file's length in bytes; 0 if it does not exist.
+pub fn file_len(path: &Path) -> u64 {
+    std::fs::metadata(path).map_or(0, |m| m.len())
+}
+
+/// Runs `inkine --db DB ARGS` and kills it the first time `caught` holds
+/// (polled every 2 ms, for up to `within`). True if it was killed; false if
+/// it finished first or the time ran out.
+pub fn kill_when(
+    db: &Path,
+    args: &[&str],
+    within: std::time::Duration,
+    mut caught: impl FnMut() -> bool,
+) -> bool {
+    use std::time::{Duration, Instant};
+    let mut child = inkine()
+        .arg("--db")
+        .arg(db)
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn inkine");
+    let deadline = Instant::now() + within;
+    let mut killed = false;
+    while Instant::now() < deadline && child.try_wait().expect("poll").is_none() {
+        if caught() {
+            child.kill().expect("kill");
+            killed = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let _ = child.wait();
+    killed
+}
+
+/// For [`kill_when`]: holds once `db`'s rollback journal has existed for
+/// `held` without a break, that is, once a transaction has been writing
+/// that long (the journal exists from its first page on).
+pub fn journal_held(db: &Path, held: std::time::Duration) -> impl FnMut() -> bool {
+    let journal = db.with_extension("db-journal");
+    let mut since: Option<std::time::Instant> = None;
+    move || {
+        if file_len(&journal) == 0 {
+            since = None;
+            return false;
+        }
+        since.get_or_insert_with(std::time::Instant::now).elapsed() > held
+    }
+}
