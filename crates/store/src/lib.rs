@@ -23,6 +23,7 @@ mod nodes;
 pub mod physics;
 mod players;
 pub mod poses;
+pub mod provenance;
 pub mod samples;
 pub mod schema;
 mod sessions;
@@ -39,6 +40,10 @@ pub use physics::{
     SessionPitchSummary, Spread,
 };
 pub use poses::{SegmentPose, SegmentPoseSeries};
+pub use provenance::{
+    CalibrationId, CalibrationVersion, FlagSeverity, MountingId, MountingVersion, NewRun,
+    QualityFlag, Run, RunId, RunInput, SessionInput, Source, SourceFile,
+};
 pub use samples::ImuRange;
 
 use rusqlite::Connection;

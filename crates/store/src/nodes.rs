@@ -55,15 +55,18 @@ impl Store {
         Ok(rows.collect::<rusqlite::Result<_>>()?)
     }
 
-    /// Stores a node's calibration: the per-channel slopes, offsets and
-    /// sigmas, and the whole model (any serde type; the calibration crate's)
-    /// as JSON. Replaces any earlier calibration, in one transaction.
+    /// Stores a node's calibration: a new immutable version
+    /// (`CALIBRATION_VERSION`, with where it came from), and as the node's
+    /// current one the per-channel slopes, offsets and sigmas and the whole
+    /// model (any serde type; the calibration crate's) as JSON, in one
+    /// transaction. Sessions that recorded an earlier version keep it.
     pub fn set_node_calibration<M: serde::Serialize>(
         &mut self,
         node: u8,
         channels: &[ChannelCalibration],
         model: &M,
-    ) -> Result<()> {
+        source: &crate::provenance::Source,
+    ) -> Result<crate::provenance::CalibrationId> {
         let json =
             serde_json::to_string(model).map_err(|source| StoreError::Model { node, source })?;
         let tx = self.conn.transaction()?;
@@ -101,8 +104,9 @@ impl Store {
                 CALIBRATED_AT = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') WHERE NODE_ID = ?1",
             params![node, json],
         )?;
+        let id = Store::add_calibration_version(&tx, node, &json, source)?;
         tx.commit()?;
-        Ok(())
+        Ok(id)
     }
 
     /// A node's per-channel calibration (empty if never calibrated).
@@ -147,6 +151,13 @@ impl Store {
 mod tests {
     use super::*;
 
+    fn src() -> crate::provenance::Source {
+        crate::provenance::Source {
+            how: "test".into(),
+            files: Vec::new(),
+        }
+    }
+
     #[test]
     fn calibration_round_trips_and_replaces() {
         let mut s = Store::open_in_memory().unwrap();
@@ -158,18 +169,18 @@ mod tests {
             offset_counts: 511.5,
             offset_sigma_counts: Some(0.4),
         };
-        s.set_node_calibration(3, &[ch], &vec![1.0, 2.0]).unwrap();
-        s.set_node_calibration(3, &[ch, ChannelCalibration { axis: 2, ..ch }], &vec![3.0])
+        s.set_node_calibration(3, &[ch], &vec![1.0, 2.0], &src()).unwrap();
+        s.set_node_calibration(3, &[ch, ChannelCalibration { axis: 2, ..ch }], &vec![3.0], &src())
             .unwrap();
         assert_eq!(s.node_channels(3).unwrap().len(), 2);
         assert_eq!(s.node_model::<Vec<f64>>(3).unwrap(), Some(vec![3.0]));
         assert!(s.nodes().unwrap()[0].calibrated_at.is_some());
-        assert!(s.set_node_calibration(4, &[ch], &0).is_err());
+        assert!(s.set_node_calibration(4, &[ch], &0, &src()).is_err());
         let bad = ChannelCalibration {
             slope_counts_per_si: 0.0,
             ..ch
         };
-        assert!(s.set_node_calibration(3, &[bad], &vec![9.0]).is_err());
+        assert!(s.set_node_calibration(3, &[bad], &vec![9.0], &src()).is_err());
         // the failed update left the earlier calibration whole
         assert_eq!(s.node_model::<Vec<f64>>(3).unwrap(), Some(vec![3.0]));
     }

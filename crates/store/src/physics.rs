@@ -646,12 +646,12 @@ impl Store {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::{FramingParams, GestureType, NewSession, NodePlacement, PlayerType};
 
     /// A store with one session and one (marked) gesture.
-    fn one_gesture() -> (Store, SessionId, GestureId) {
+    pub(crate) fn one_gesture() -> (Store, SessionId, GestureId) {
         let sector = crate::test_support::marked_gesture_sector(20);
         let log = crate::prepare_log_bytes("one.img", &sector, &FramingParams::default()).unwrap();
         let mut s = Store::open_in_memory().unwrap();
