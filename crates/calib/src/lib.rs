@@ -13,6 +13,7 @@
 //! | [`stream`] | the output: [`NodeStream`], what fusion consumes |
 //! | [`assemble`] | records + calibration → [`NodeStream`] |
 //! | [`recording`] | one sensor channel's counts out of decoded records, for the procedures |
+//! | [`quality`] | whether a calibration and mounting can be trusted: the [`Flag`] / [`Severity`] type and the alignment, channel, fit and age checks |
 //! | [`rig`] | a calibration session's SD image + the operator's step sheet (JSON) → a fitted [`NodeCalibration`] |
 //!
 //! # Using it
@@ -68,6 +69,7 @@ pub mod merge;
 pub mod model;
 pub mod mounting;
 pub mod procedure;
+pub mod quality;
 pub mod recording;
 pub mod rig;
 pub mod stream;
@@ -86,6 +88,7 @@ pub use model::{
     SensorCal,
 };
 pub use mounting::{AxisMap, Mounting, SignedAxis};
+pub use quality::{Flag, Severity, inputs_wrong};
 pub use rig::{RigError, RigFit, RigRecording, RigSettings, RigSheet, fit_rig};
 pub use stream::{AxisFlags, Gap, NodeStream, SampleFlags, StreamAccount, StreamSample};
 pub use upsample::{Interpolation, UpsampleSettings};
