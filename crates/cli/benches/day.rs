@@ -21,7 +21,8 @@
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use inkine_cli::args::{FusionModeArg, SimArgs};
-use inkine_cli::{calibrate, fuse, import, process, simulate, stats};
+use inkine_cli::{simulate, stats};
+use inkine_pipeline::{InputChoice, calibrate, fuse, import, process};
 use inkine_sim::scenario::Scenario;
 use inkine_store::{
     FramingParams, GestureType, Hand, NewPlayer, NewSession, NodePlacement, PlayerType, SessionId,
@@ -128,7 +129,15 @@ fn simulate_day(pitches: usize, hours: f64) -> Day {
     let _ = std::fs::remove_file(&building);
     let mut store = Store::open(&building).expect("db");
     for n in &session.nodes {
-        calibrate::store_model(&mut store, &simulate::true_calibration(n)).expect("model");
+        calibrate::store_model(
+            &mut store,
+            &simulate::true_calibration(n),
+            &inkine_store::Source {
+                how: "simulator".into(),
+                files: Vec::new(),
+            },
+        )
+        .expect("model");
     }
     let player = store
         .add_player(&NewPlayer {
@@ -206,13 +215,21 @@ fn run_import(day: &Day, store: &mut Store) -> u64 {
 }
 
 fn run_calibrate(day: &Day, store: &mut Store) -> u64 {
-    let results =
-        calibrate::calibrate_session(store, day.session, &mut |_, _| {}).expect("calibrate");
-    results.iter().map(|r| r.stream_samples).sum()
+    let out =
+        calibrate::calibrate_session(store, day.session, InputChoice::Recorded, &mut |_, _| {})
+            .expect("calibrate");
+    out.nodes.iter().map(|r| r.stream_samples).sum()
 }
 
 fn run_fuse(day: &Day, store: &mut Store, mode: FusionModeArg) -> usize {
-    let out = fuse::fuse_gestures(store, Some(day.session), mode, &mut |_, _| {}).expect("fuse");
+    let out = fuse::fuse_gestures(
+        store,
+        Some(day.session),
+        mode.into(),
+        InputChoice::Recorded,
+        &mut |_, _| {},
+    )
+    .expect("fuse");
     assert!(
         out.fused.len() + 5 >= day.pitches,
         "only {} of {} pitches fused: {:?}",
@@ -231,7 +248,8 @@ fn run_process(day: &Day, store: &mut Store) -> usize {
         &day.cards,
         &FramingParams::default(),
         GestureType::Pitch,
-        FusionModeArg::Direct,
+        FusionModeArg::Direct.into(),
+        InputChoice::Recorded,
         &mut |_, _, _| {},
     )
     .expect("process");
@@ -240,7 +258,7 @@ fn run_process(day: &Day, store: &mut Store) -> usize {
 }
 
 fn run_stats(day: &Day, store: &Store) -> usize {
-    let s = stats::collect(store, Some(day.session)).expect("stats");
+    let s = stats::collect(store, Some(day.session), false).expect("stats");
     assert!(s[0].summary.is_some() && !s[0].segments.is_empty());
     s[0].gestures.len()
 }

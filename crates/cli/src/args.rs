@@ -231,6 +231,16 @@ pub enum FusionModeArg {
     Free,
 }
 
+impl From<FusionModeArg> for inkine_pipeline::FusionMode {
+    fn from(m: FusionModeArg) -> Self {
+        match m {
+            FusionModeArg::Direct => Self::Direct,
+            FusionModeArg::PoseReset => Self::PoseReset,
+            FusionModeArg::Free => Self::Free,
+        }
+    }
+}
+
 impl FusionModeArg {
     /// The name, as on the command line.
     pub fn as_str(self) -> &'static str {
@@ -251,6 +261,13 @@ pub struct FuseArgs {
     /// The fusion method.
     #[arg(long, value_enum, default_value = "direct")]
     pub mode: FusionModeArg,
+    /// Use every node's latest calibration instead of the versions the
+    /// session recorded when it was first calibrated, aligned or fused, and
+    /// record them as the session's from now on (each change is printed).
+    /// Without it, re-processing a session gives back its own numbers,
+    /// whatever was calibrated since.
+    #[arg(long)]
+    pub latest_calibration: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -262,6 +279,11 @@ pub struct StatsArgs {
     /// Only this session.
     #[arg(long)]
     pub session: Option<i64>,
+    /// Show a session's statistics even when its plausibility flags say its
+    /// inputs (calibration, mounting, node placement) are wrong; without it
+    /// such a session is refused.
+    #[arg(long)]
+    pub accept_implausible: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -566,6 +588,13 @@ pub struct CalibrateArgs {
     /// The session whose gestures to calibrate.
     #[arg(long)]
     pub session: i64,
+    /// Use every node's latest calibration instead of the versions the
+    /// session recorded when it was first calibrated, aligned or fused, and
+    /// record them as the session's from now on (each change is printed).
+    /// Without it, re-processing a session gives back its own numbers,
+    /// whatever was calibrated since.
+    #[arg(long)]
+    pub latest_calibration: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -641,6 +670,13 @@ pub struct ProcessArgs {
     /// The fusion method.
     #[arg(long, value_enum, default_value = "direct")]
     pub mode: FusionModeArg,
+    /// Use every node's latest calibration instead of the versions the
+    /// session recorded when it was first calibrated, aligned or fused, and
+    /// record them as the session's from now on (each change is printed).
+    /// Without it, re-processing a session gives back its own numbers,
+    /// whatever was calibrated since.
+    #[arg(long)]
+    pub latest_calibration: bool,
 }
 
 /// `inkine sim`

@@ -13,7 +13,11 @@ use std::io::Write;
 use std::path::Path;
 
 /// Writes each fused gesture's joint loads as CSV; returns the files.
-fn write_csv(store: &Store, out: &Path, fused: &[fuse::FusedGesture]) -> anyhow::Result<usize> {
+fn write_csv(
+    store: &Store,
+    out: &Path,
+    fused: &[inkine_pipeline::FusedGesture],
+) -> anyhow::Result<usize> {
     for f in fused {
         let file = out.join(format!("pitch-{}-joints.csv", f.number));
         let w = std::fs::File::create(&file).with_context(|| file.display().to_string())?;
@@ -189,6 +193,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         &db,
         &CalibrateArgs {
             session,
+            latest_calibration: false,
             json: false,
         },
     )?;
@@ -197,6 +202,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         &mut store,
         Some(inkine_store::SessionId(session)),
         crate::args::FusionModeArg::Direct,
+        inkine_pipeline::InputChoice::Recorded,
     )?;
     if fused.fused.is_empty() {
         anyhow::bail!("no pitch could be fused");
@@ -214,8 +220,8 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     let figures = crate::plot::demo_figures(&store, out, first.gesture, first.number, 1)?;
     println!();
     println!("per-pitch joint loads ({} pitches):", fused.fused.len());
-    let stats = crate::stats::collect(&store, Some(inkine_store::SessionId(session)))?;
-    crate::stats::print(&stats);
+    let stats = crate::stats::collect(&store, Some(inkine_store::SessionId(session)), false)?;
+    crate::stats::print(&store, &stats)?;
     println!();
     println!(
         "database {}; joint loads of each pitch in {}/pitch-N-joints.csv ({csv} files)",

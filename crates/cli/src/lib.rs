@@ -4,11 +4,10 @@
 //! and an exit code, so each module compiles once, for the binary, the
 //! end-to-end tests and the benches alike.
 //!
-//! The pipeline commands are also functions on an open
-//! [`inkine_store::Store`] (`import::import_files`,
-//! `calibrate::calibrate_session`, `fuse::fuse_gestures`, `stats::collect`),
-//! so the day-scale benchmark (`benches/day.rs`) runs the same code as
-//! `inkine import`, `calibrate`, `fuse` and `stats`.
+//! The pipeline commands parse, call the session pipeline
+//! ([`inkine_pipeline`]: `import_files`, `calibrate_session`,
+//! `fuse_gestures`, `process_session`) and print; the day-scale benchmark
+//! (`benches/day.rs`) calls the same functions.
 
 pub mod args;
 pub mod calibrate;
@@ -23,7 +22,7 @@ pub mod output;
 pub mod people;
 pub mod plot;
 pub mod process;
-mod rounds;
+pub mod provenance;
 pub mod simulate;
 pub mod stats;
 

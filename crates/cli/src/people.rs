@@ -199,11 +199,15 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
                     session: &'a Session,
                     imports: &'a [ImportRecord],
                     gestures: &'a [Gesture],
+                    inputs: &'a [inkine_store::SessionInput],
+                    flags: &'a [inkine_store::QualityFlag],
                 }
                 return json(&Shown {
                     session: &s,
                     imports: &imports,
                     gestures: &gestures,
+                    inputs: &store.session_inputs(s.id)?,
+                    flags: &store.session_flags(s.id)?,
                 });
             }
             let i = &s.info;
@@ -292,75 +296,11 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
                     &rows,
                 );
             }
+            crate::provenance::print_inputs(&store, s.id)?;
+            crate::provenance::print_flags(&store, s.id)?;
         }
     }
     Ok(())
-}
-
-/// A session's SESSION_DATA node placement as the fusion's node sites: what was
-/// measured, and the fusion's default site ([`SessionPlacement::default`]) for the
-/// rest. An unmeasured waist node keeps its default height when the chest node was
-/// measured.
-///
-/// [`SessionPlacement::default`]: inkine_fusion::skeleton::SessionPlacement::default
-pub fn fusion_placement(
-    p: &NodePlacement,
-    anthro: &inkine_fusion::skeleton::Anthropometrics,
-) -> inkine_fusion::skeleton::SessionPlacement {
-    use inkine_fusion::skeleton::{Face, NodeSite, SessionPlacement};
-    let face = |f: NodeFace| match f {
-        NodeFace::Anterior => Face::Anterior,
-        NodeFace::Posterior => Face::Posterior,
-        NodeFace::Lateral => Face::Lateral,
-        NodeFace::Medial => Face::Medial,
-    };
-    let site = |typical: NodeSite,
-                along: Option<f64>,
-                standoff: Option<f64>,
-                f: Option<NodeFace>| NodeSite {
-        along_m: along.unwrap_or(typical.along_m),
-        standoff_m: standoff.unwrap_or(typical.standoff_m),
-        face: f.map_or(typical.face, face),
-    };
-    // the typical sites scaled to this athlete's segments
-    let t = SessionPlacement::typical(anthro);
-    let chest = site(
-        t.chest,
-        p.dist_sternum_to_node_m,
-        p.standoff_chest_node_m,
-        p.face_chest_node,
-    );
-    let typical_waist_along = t.waist.along_m + t.chest.along_m - chest.along_m;
-    SessionPlacement {
-        upper_arm: site(
-            t.upper_arm,
-            p.dist_upper_arm_to_node_m,
-            p.standoff_upper_arm_node_m,
-            p.face_upper_arm_node,
-        ),
-        forearm: site(
-            t.forearm,
-            p.dist_forearm_to_node_m,
-            p.standoff_forearm_node_m,
-            p.face_forearm_node,
-        ),
-        hand: site(
-            t.hand,
-            p.dist_wrist_to_node_m,
-            p.standoff_hand_node_m,
-            p.face_hand_node,
-        ),
-        waist: site(
-            NodeSite {
-                along_m: typical_waist_along.max(0.0),
-                ..t.waist
-            },
-            p.dist_chest_node_to_waist_node_m,
-            p.standoff_waist_node_m,
-            p.face_waist_node,
-        ),
-        chest,
-    }
 }
 
 /// `inkine node ...`
@@ -392,48 +332,4 @@ pub fn node(db: &Path, cmd: NodeCommand) -> anyhow::Result<()> {
         NodeCommand::Calibrate(a) => return crate::calibrate::node(db, &a),
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use inkine_fusion::skeleton::{Anthropometrics, Face, SessionPlacement};
-
-    #[test]
-    fn unmeasured_sites_scale_with_the_athlete() {
-        let default = Anthropometrics::default();
-        let long_arms = Anthropometrics {
-            upper_arm_m: default.upper_arm_m * 1.1,
-            forearm_m: default.forearm_m * 1.1,
-            ..default
-        };
-        let typical = fusion_placement(&NodePlacement::default(), &default);
-        let scaled = fusion_placement(&NodePlacement::default(), &long_arms);
-        assert!((scaled.upper_arm.along_m - 1.1 * typical.upper_arm.along_m).abs() < 1e-12);
-        assert!((scaled.forearm.along_m - 1.1 * typical.forearm.along_m).abs() < 1e-12);
-        assert_eq!(scaled.upper_arm.standoff_m, typical.upper_arm.standoff_m);
-    }
-
-    #[test]
-    fn unmeasured_sites_are_the_default_and_measured_ones_win() {
-        let typical = SessionPlacement::default();
-        let athlete = Anthropometrics::default();
-        assert_eq!(
-            fusion_placement(&NodePlacement::default(), &athlete),
-            typical
-        );
-        let measured = NodePlacement {
-            dist_forearm_to_node_m: Some(0.2),
-            standoff_waist_node_m: Some(0.09),
-            face_waist_node: Some(NodeFace::Anterior),
-            dist_sternum_to_node_m: Some(typical.chest.along_m + 0.02),
-            ..NodePlacement::default()
-        };
-        let f = fusion_placement(&measured, &athlete);
-        assert_eq!(f.forearm.along_m, 0.2);
-        assert_eq!(f.forearm.face, typical.forearm.face);
-        assert_eq!((f.waist.standoff_m, f.waist.face), (0.09, Face::Anterior));
-        // the waist node stays at its typical height below a lower chest node
-        assert!((f.waist.along_m - (typical.waist.along_m - 0.02)).abs() < 1e-12);
-    }
 }

@@ -6,7 +6,10 @@ use crate::fuse::print_table;
 use crate::output::{json, table};
 use crate::people::open;
 use inkine_store::physics::SessionSegmentSummary;
-use inkine_store::{GestureStats, SessionId, SessionPitchSummary, Spread, Store};
+use inkine_store::{
+    FlagSeverity, GestureStats, QualityFlag, SessionId, SessionInput, SessionPitchSummary, Spread,
+    Store,
+};
 use serde::Serialize;
 
 /// One session's statistics.
@@ -20,28 +23,61 @@ pub struct SessionStats {
     pub summary: Option<SessionPitchSummary>,
     /// Its per-segment peaks over the fused gestures (SESSION_SEGMENT_METADATA).
     pub segments: Vec<SessionSegmentSummary>,
+    /// The calibration and mounting versions it records.
+    pub inputs: Vec<SessionInput>,
+    /// Its plausibility flags.
+    pub flags: Vec<QualityFlag>,
 }
 
-/// The stored statistics of `session`, or of every session.
-pub fn collect(store: &Store, session: Option<SessionId>) -> anyhow::Result<Vec<SessionStats>> {
+/// The stored statistics of `session`, or of every session. A session
+/// whose flags say its inputs are wrong is refused (for one session asked
+/// by id, an error; among all, left out with a line on stderr) unless
+/// `insist`.
+pub fn collect(
+    store: &Store,
+    session: Option<SessionId>,
+    insist: bool,
+) -> anyhow::Result<Vec<SessionStats>> {
     let ids = match session {
         Some(id) => vec![store.session(id)?.id],
         None => store.sessions(None)?.into_iter().map(|s| s.id).collect(),
     };
-    ids.into_iter()
-        .map(|id| {
-            Ok(SessionStats {
-                session: id,
-                gestures: store.pitch_stats(id)?,
-                summary: store.session_summary(id)?,
-                segments: store.session_segment_summary(id)?,
-            })
-        })
-        .collect()
+    let mut out = Vec::new();
+    for id in ids {
+        let flags = store.session_flags(id)?;
+        let wrong: Vec<&QualityFlag> = flags
+            .iter()
+            .filter(|f| f.severity == FlagSeverity::InputsWrong)
+            .collect();
+        if !wrong.is_empty() && !insist {
+            let first = wrong.first().map_or("", |f| f.message.as_str());
+            let why = format!(
+                "session {id}: {} flag{} say{} its inputs (calibration, mounting or node placement) are wrong, first: {first}; see `inkine session show {id}`, fix the inputs and re-run, or pass --accept-implausible",
+                wrong.len(),
+                if wrong.len() == 1 { "" } else { "s" },
+                if wrong.len() == 1 { "s" } else { "" },
+            );
+            if session.is_some() {
+                anyhow::bail!("{why}");
+            }
+            eprintln!("inkine: left out: {why}");
+            continue;
+        }
+        out.push(SessionStats {
+            session: id,
+            gestures: store.pitch_stats(id)?,
+            summary: store.session_summary(id)?,
+            segments: store.session_segment_summary(id)?,
+            inputs: store.session_inputs(id)?,
+            flags,
+        });
+    }
+    Ok(out)
 }
 
-/// Prints the per-gesture table and the session summaries.
-pub fn print(stats: &[SessionStats]) {
+/// Prints the per-gesture table and the session summaries, each with the
+/// inputs behind it and its flags.
+pub fn print(store: &Store, stats: &[SessionStats]) -> anyhow::Result<()> {
     let rows: Vec<_> = stats
         .iter()
         .flat_map(|s| {
@@ -65,7 +101,11 @@ pub fn print(stats: &[SessionStats]) {
         ]);
         print_low_passed(&s.gestures);
         print_segments(&s.segments);
+        println!();
+        crate::provenance::print_inputs(store, s.session)?;
+        crate::provenance::print_flags(store, s.session)?;
     }
+    Ok(())
 }
 
 /// Mean, sd, minimum and maximum of the five pitch peaks, in that order:
@@ -102,7 +142,7 @@ fn print_low_passed(gestures: &[GestureStats]) {
     let lp: Vec<_> = gestures.iter().filter_map(|g| g.stats.low_passed).collect();
     let Some(first) = lp.first() else { return };
     let of = |f: fn(&inkine_store::LowPassedPeaks) -> f64| {
-        crate::fuse::spread(inkine_fusion::stats::Summary::of(lp.iter().map(f)))
+        inkine_pipeline::fuse::spread(inkine_fusion::stats::Summary::of(lp.iter().map(f)))
     };
     println!();
     println!(
@@ -162,10 +202,9 @@ fn print_segments(segments: &[SessionSegmentSummary]) {
 /// `inkine stats`
 pub fn run(db: &std::path::Path, a: &StatsArgs) -> anyhow::Result<()> {
     let store = open(db)?;
-    let stats = collect(&store, a.session.map(SessionId))?;
+    let stats = collect(&store, a.session.map(SessionId), a.accept_implausible)?;
     if a.json {
         return json(&stats);
     }
-    print(&stats);
-    Ok(())
+    print(&store, &stats)
 }

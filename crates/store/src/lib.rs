@@ -41,8 +41,8 @@ pub use physics::{
 };
 pub use poses::{SegmentPose, SegmentPoseSeries};
 pub use provenance::{
-    CalibrationId, CalibrationVersion, FlagSeverity, MountingId, MountingVersion, NewRun,
-    QualityFlag, Run, RunId, RunInput, SessionInput, Source, SourceFile,
+    CalibrationId, CalibrationVersion, FlagScope, FlagSeverity, MountingId, MountingVersion,
+    NewRun, QualityFlag, Run, RunId, RunInput, SessionInput, Source, SourceFile,
 };
 pub use samples::ImuRange;
 

@@ -169,9 +169,15 @@ mod tests {
             offset_counts: 511.5,
             offset_sigma_counts: Some(0.4),
         };
-        s.set_node_calibration(3, &[ch], &vec![1.0, 2.0], &src()).unwrap();
-        s.set_node_calibration(3, &[ch, ChannelCalibration { axis: 2, ..ch }], &vec![3.0], &src())
+        s.set_node_calibration(3, &[ch], &vec![1.0, 2.0], &src())
             .unwrap();
+        s.set_node_calibration(
+            3,
+            &[ch, ChannelCalibration { axis: 2, ..ch }],
+            &vec![3.0],
+            &src(),
+        )
+        .unwrap();
         assert_eq!(s.node_channels(3).unwrap().len(), 2);
         assert_eq!(s.node_model::<Vec<f64>>(3).unwrap(), Some(vec![3.0]));
         assert!(s.nodes().unwrap()[0].calibrated_at.is_some());
@@ -180,7 +186,10 @@ mod tests {
             slope_counts_per_si: 0.0,
             ..ch
         };
-        assert!(s.set_node_calibration(3, &[bad], &vec![9.0], &src()).is_err());
+        assert!(
+            s.set_node_calibration(3, &[bad], &vec![9.0], &src())
+                .is_err()
+        );
         // the failed update left the earlier calibration whole
         assert_eq!(s.node_model::<Vec<f64>>(3).unwrap(), Some(vec![3.0]));
     }

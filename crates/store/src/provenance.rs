@@ -143,7 +143,7 @@ pub struct Run {
 
 /// How bad a flag is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[serde(rename_all = "snake_case")]
 pub enum FlagSeverity {
     /// Unusual, possible: look at it.
     Notice,
@@ -157,7 +157,29 @@ impl FlagSeverity {
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Notice => "notice",
-            Self::InputsWrong => "inputs-wrong",
+            Self::InputsWrong => "inputs_wrong",
+        }
+    }
+}
+
+/// What a session's flag is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FlagScope {
+    /// A fused gesture's numbers.
+    Gesture,
+    /// A node's measured mounting (`session align`).
+    Mounting,
+    /// A node's calibration: its fit and its age at the session.
+    Calibration,
+}
+
+impl FlagScope {
+    /// The stored text.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Gesture => "gesture",
+            Self::Mounting => "mounting",
+            Self::Calibration => "calibration",
         }
     }
 }
@@ -303,7 +325,9 @@ impl Store {
         source: &Source,
     ) -> Result<MountingId> {
         crate::nodes::require_node(&self.conn, node)?;
-        let quality = quality.map(|q| to_json("mounting quality", q)).transpose()?;
+        let quality = quality
+            .map(|q| to_json("mounting quality", q))
+            .transpose()?;
         self.conn.execute(
             &format!(
                 "INSERT INTO MOUNTING_VERSION (NODE_ID, SESSION_ID, CREATED_AT, SOURCE, SOURCE_FILES,
@@ -536,26 +560,24 @@ impl Store {
             "DELETE FROM QUALITY_FLAG WHERE PLAYER_GESTURES_SEQ_ID = ?1",
             [gesture.0],
         )?;
-        insert_flags(&tx, session, Some(gesture), flags)?;
+        insert_flags(&tx, session, Some(gesture), FlagScope::Gesture, flags)?;
         tx.commit()?;
         Ok(())
     }
 
-    /// Replaces the session-level flags of `session` that carry `code_prefix`
-    /// (flags about its inputs: `mounting_`, `calibration_`).
+    /// Replaces the flags of `session` about its inputs of one kind.
     pub fn replace_session_flags(
         &mut self,
         session: SessionId,
-        code_prefix: &str,
+        scope: FlagScope,
         flags: &[QualityFlag],
     ) -> Result<()> {
         let tx = self.savepoint()?;
         tx.execute(
-            "DELETE FROM QUALITY_FLAG WHERE SESSION_ID = ?1
-             AND PLAYER_GESTURES_SEQ_ID IS NULL AND substr(CODE, 1, length(?2)) = ?2",
-            params![session.0, code_prefix],
+            "DELETE FROM QUALITY_FLAG WHERE SESSION_ID = ?1 AND SCOPE = ?2",
+            params![session.0, scope.as_str()],
         )?;
-        insert_flags(&tx, session, None, flags)?;
+        insert_flags(&tx, session, None, scope, flags)?;
         tx.commit()?;
         Ok(())
     }
@@ -574,7 +596,7 @@ impl Store {
                 node: r.get(1)?,
                 run: r.get::<_, Option<i64>>(2)?.map(RunId),
                 code: r.get(3)?,
-                severity: if severity == "inputs-wrong" {
+                severity: if severity == "inputs_wrong" {
                     FlagSeverity::InputsWrong
                 } else {
                     FlagSeverity::Notice
@@ -592,11 +614,13 @@ fn insert_flags(
     tx: &rusqlite::Connection,
     session: SessionId,
     gesture: Option<GestureId>,
+    scope: FlagScope,
     flags: &[QualityFlag],
 ) -> Result<()> {
     let mut stmt = tx.prepare(
         "INSERT INTO QUALITY_FLAG (SESSION_ID, PLAYER_GESTURES_SEQ_ID, NODE_ID, RUN_ID, CODE,
-            SEVERITY, VALUE, BOUND, MESSAGE) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+            SEVERITY, VALUE, BOUND, MESSAGE, SCOPE)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
     )?;
     for f in flags {
         // a non-finite measured value is stored as NULL, its message says it
@@ -610,7 +634,8 @@ fn insert_flags(
             f.severity.as_str(),
             finite(f.value),
             finite(f.bound),
-            f.message
+            f.message,
+            scope.as_str()
         ])?;
     }
     Ok(())

@@ -613,8 +613,9 @@ CREATE TABLE QUALITY_FLAG (
     PLAYER_GESTURES_SEQ_ID INTEGER REFERENCES PLAYER_GESTURES ON DELETE CASCADE,
     NODE_ID                INTEGER,
     RUN_ID                 INTEGER REFERENCES RUN,
+    SCOPE                  TEXT NOT NULL CHECK (SCOPE IN ('gesture', 'mounting', 'calibration')),
     CODE                   TEXT NOT NULL,
-    SEVERITY               TEXT NOT NULL CHECK (SEVERITY IN ('notice', 'inputs-wrong')),
+    SEVERITY               TEXT NOT NULL CHECK (SEVERITY IN ('notice', 'inputs_wrong')),
     VALUE                  REAL,
     BOUND                  REAL,
     MESSAGE                TEXT NOT NULL

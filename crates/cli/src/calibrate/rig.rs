@@ -2,8 +2,8 @@
 //! a node's calibration fitted from its bench recordings (SD images with
 //! the operator's step sheets, `inkine_calib::rig`), and each node's
 //! placement on its segment measured from the standing alignment pose
-//! (`inkine_calib::procedure::align_node`), both stored in the node's model
-//! where `calibrate` and `fuse` read them.
+//! (`inkine_calib::procedure::align_node`): the first a new calibration
+//! version of the node, the second the session's own mounting version.
 
 use super::store_model;
 use crate::args::{NodeCalibrateArgs, SessionAlign};
@@ -17,7 +17,7 @@ use inkine_calib::{
     fit_rig,
 };
 use inkine_protocol::{Record, TimedRecord, decode_all};
-use inkine_store::SessionId;
+use inkine_store::{SessionId, Source};
 use serde::Serialize;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -107,7 +107,16 @@ pub fn node(db: &Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
     {
         cal.mounting = old.mounting;
     }
-    store_model(&mut store, &cal)?;
+    let mut files = Vec::new();
+    for l in &loaded {
+        files.push(crate::provenance::source_file(Path::new(&l.name))?);
+        files.push(crate::provenance::source_file(&l.image)?);
+    }
+    let source = Source {
+        how: "rig".into(),
+        files,
+    };
+    let version = store_model(&mut store, &cal, &source)?;
     if a.json {
         return json(&RigOutput {
             node: cal.node,
@@ -119,7 +128,7 @@ pub fn node(db: &Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
         });
     }
     println!(
-        "node {}: calibration fitted from {} rig recording{} and stored",
+        "node {}: calibration fitted from {} rig recording{} and stored (version {version})",
         cal.node,
         loaded.len(),
         if loaded.len() == 1 { "" } else { "s" }
@@ -161,6 +170,10 @@ pub fn node(db: &Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
         ],
         &rows,
     );
+    crate::provenance::print_flag_list(&inkine_pipeline::plausibility::fit_flags(
+        cal.node,
+        &fit.channels,
+    ));
     Ok(())
 }
 
@@ -176,13 +189,18 @@ struct Aligned {
     tilt_disagreement_deg: f64,
     compass_spread_deg: f64,
     samples: usize,
+    /// The alignment's quality flags.
+    flags: Vec<inkine_store::QualityFlag>,
 }
 
-/// `inkine session align SESSION --pose IMAGES...`
+/// `inkine session align SESSION --pose IMAGES...`: each node's mounting
+/// measured with the session's calibration of it and stored as the
+/// session's own mounting version; other sessions keep theirs.
 pub fn align(db: &Path, a: &SessionAlign) -> anyhow::Result<()> {
     let mut store = open(db)?;
     let session = store.session(SessionId(a.session))?;
     let placed = session.info.placement.nodes();
+    let mut flags = Vec::new();
     // Standing, arms hanging: every segment in its neutral orientation, the
     // segment frame (ISB: X anterior, Y proximal, Z right) to the world.
     let world_from_segment = inkine_fusion::frames::world::isb_from_segment().inverse();
@@ -210,11 +228,20 @@ pub fn align(db: &Path, a: &SessionAlign) -> anyhow::Result<()> {
                 .ok_or_else(|| {
                     anyhow::anyhow!("{name}: node {n} is not placed in session {}", a.session)
                 })?;
-            let mut model: NodeCalibration = store.node_model(n)?.ok_or_else(|| {
-                anyhow::anyhow!(
-                    "{name}: node {n} has no calibration (run `inkine node calibrate {n}` first)"
-                )
-            })?;
+            // the session's calibration of the node (recorded now if it had none)
+            let inputs = inkine_pipeline::inputs::resolve(
+                &mut store,
+                session.id,
+                [n],
+                inkine_pipeline::InputChoice::Recorded,
+            )
+            .with_context(|| name.clone())?;
+            crate::provenance::print_changes(session.id, &inputs.changes);
+            let mut model: NodeCalibration = inputs
+                .nodes
+                .get(&n)
+                .map(|i| (*i.model).clone())
+                .with_context(|| format!("{name}: node {n} has no calibration"))?;
             let mine: Vec<TimedRecord> = records.iter().filter(|r| r.node == n).cloned().collect();
             let stream = assemble_node_stream(&mine, &model, &StreamSettings::default())
                 .with_context(|| name.clone())?;
@@ -228,9 +255,8 @@ pub fn align(db: &Path, a: &SessionAlign) -> anyhow::Result<()> {
                 &AlignmentSettings::default(),
             )?;
             model.mounting.measured_segment_from_node = Some(al.segment_from_node);
-            store_model(&mut store, &model)?;
             let q = al.segment_from_node;
-            done.push(Aligned {
+            let aligned = Aligned {
                 node: n,
                 segment,
                 image: file.clone(),
@@ -243,9 +269,25 @@ pub fn align(db: &Path, a: &SessionAlign) -> anyhow::Result<()> {
                 tilt_disagreement_deg: al.tilt_disagreement_rad.to_degrees(),
                 compass_spread_deg: al.compass_spread_rad.to_degrees(),
                 samples: al.samples,
-            });
+                flags: inkine_pipeline::plausibility::mounting_flags(n, &model.mounting, &al),
+            };
+            let source = Source {
+                how: "alignment pose".into(),
+                files: vec![crate::provenance::source_file(file)?],
+            };
+            let id = store.add_mounting(
+                n,
+                Some(session.id),
+                &model.mounting,
+                Some(&aligned),
+                &source,
+            )?;
+            store.set_session_mounting(session.id, id)?;
+            flags.extend(aligned.flags.iter().cloned());
+            done.push(aligned);
         }
     }
+    store.replace_session_flags(session.id, inkine_store::FlagScope::Mounting, &flags)?;
     if a.json {
         return json(&done);
     }
@@ -279,5 +321,6 @@ pub fn align(db: &Path, a: &SessionAlign) -> anyhow::Result<()> {
         ],
         &rows,
     );
+    crate::provenance::print_flag_list(&flags);
     Ok(())
 }

@@ -1,11 +1,10 @@
 //! `inkine export`: CSV of any table or of one gesture's samples; a fused
 //! gesture as MCAP for Foxglove (`mcap.rs`) or as OpenSim files
-//! (`opensim.rs`); and the segment poses `fuse` stores for them
-//! (`poses.rs`).
+//! (`opensim.rs`), from the segment poses `fuse` stores for them
+//! (`inkine_pipeline::poses`).
 
 pub mod mcap;
 pub mod opensim;
-pub mod poses;
 pub mod schemas;
 
 use crate::args::{ExportArgs, ExportFormat};

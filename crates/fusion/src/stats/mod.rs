@@ -16,6 +16,7 @@
 //!   spot, the point the simulator reports), the bat being the hand's held mass, from
 //!   the hand's velocity and angular velocity.
 
+pub mod plausibility;
 mod summary;
 
 pub use summary::Summary;

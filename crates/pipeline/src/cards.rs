@@ -4,12 +4,10 @@
 //!
 //! Each node stamps samples with its own drifting 1 ms counter. The beacons it
 //! logged ([`inkine_protocol::Meta::BeaconSync`]) give the map to base-station
-//! time ([`inkine_protocol::Aligner`]); [`AlignedStream::on_grid`] then
+//! time ([`inkine_protocol::Aligner`]); [`crate::grid::on_grid`] then
 //! resamples a node onto any grid of base-station instants.
 
 use inkine_calib::{CalibrationSet, NodeStream, StreamError, StreamSettings, assemble_all};
-use inkine_frames::Orientation;
-use inkine_fusion::kinetics::NodeStream as FusionStream;
 use inkine_protocol::{Aligner, Alignment, LogAccount, LogDecoder, TimedRecord};
 use std::io::Read;
 
@@ -137,45 +135,5 @@ impl AlignedStream {
         self.base_ms
             .partition_point(|&t| t <= base_ms)
             .saturating_sub(1)
-    }
-
-    /// The stream resampled onto `grid_base_ms` (base-station ms), linear in
-    /// force and rate and spherical in orientation, for fusion.
-    /// `orientations[i]` belongs to `stream.samples[first + i]`; grid points
-    /// outside `first..first + orientations.len()` take the nearest sample.
-    pub fn on_grid(
-        &self,
-        orientations: &[Orientation],
-        first: usize,
-        grid_base_ms: &[f64],
-    ) -> FusionStream {
-        let mut out = FusionStream::default();
-        let n = orientations
-            .len()
-            .min(self.base_ms.len().saturating_sub(first));
-        if n == 0 {
-            return out;
-        }
-        let last = first + n - 1;
-        for &t in grid_base_ms {
-            let i = self
-                .index_at(t)
-                .clamp(first, last.saturating_sub(1).max(first));
-            let j = (i + 1).min(last);
-            let span = self.base_ms[j] - self.base_ms[i];
-            let u = if span > 0.0 {
-                ((t - self.base_ms[i]) / span).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let (a, b) = (&self.stream.samples[i], &self.stream.samples[j]);
-            out.specific_force_node_m_s2
-                .push(a.specific_force_m_s2.lerp(&b.specific_force_m_s2, u));
-            out.omega_node_rad_s
-                .push(a.angular_rate_rad_s.lerp(&b.angular_rate_rad_s, u));
-            out.orientation
-                .push(orientations[i - first].slerp(&orientations[j - first], u));
-        }
-        out
     }
 }

@@ -14,16 +14,12 @@
 use inkine_calib::{CalibrationSet, StreamSettings};
 use inkine_fusion::framing::{FramingError, FramingSettings, Gesture, NodeSignals, find_gestures};
 use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
+use inkine_fusion::kinetics::held::release_at_peak_hand_speed;
 use inkine_fusion::kinetics::{FusionOutput, GestureInput, InputError};
 use inkine_fusion::orientation::{Settings as OrientationSettings, smooth_stream};
 use inkine_fusion::skeleton::{Handedness, SegmentKind, Skeleton};
-use inkine_fusion::stats::pitch_metrics;
-use nalgebra::Vector3;
 
-use crate::session::{AlignedStream, DecodedSession, SessionError, aligned_streams};
-
-/// A node's angular rate and specific force on the grid, node axes (rad/s, m/s²).
-type GridSignals = (Vec<Vector3<f64>>, Vec<Vector3<f64>>);
+use crate::cards::{AlignedStream, DecodedSession, SessionError, aligned_streams};
 
 /// The fusion grid's step, ms (1 kHz).
 const GRID_STEP_MS: f64 = 1.0;
@@ -58,7 +54,7 @@ impl Default for PipelineSettings {
 
 /// Why a session could not be fused.
 #[derive(Debug, thiserror::Error)]
-pub enum PipelineError {
+pub enum MemoryError {
     /// Decoding, calibration or clock alignment failed.
     #[error(transparent)]
     Session(#[from] SessionError),
@@ -134,17 +130,17 @@ pub struct Athlete<'a> {
 /// Fuses every gesture of a decoded session on the direct Newton–Euler path.
 ///
 /// # Errors
-/// See [`PipelineError`]. A stretch of motion that framing cannot bound by rest
+/// See [`MemoryError`]. A stretch of motion that framing cannot bound by rest
 /// is left out, not an error (as [`find_gestures`] does).
 pub fn fuse_session(
     decoded: &DecodedSession,
     calibrations: &CalibrationSet,
     athlete: &Athlete<'_>,
     settings: &PipelineSettings,
-) -> Result<SessionFusion, PipelineError> {
+) -> Result<SessionFusion, MemoryError> {
     let (skeleton, node_of_segment) = (athlete.skeleton, athlete.node_of_segment);
     if node_of_segment.len() != skeleton.segments.len() {
-        return Err(PipelineError::NodeCount {
+        return Err(MemoryError::NodeCount {
             nodes: node_of_segment.len(),
             segments: skeleton.segments.len(),
         });
@@ -156,7 +152,7 @@ pub fn fuse_session(
         .map(|(&node, seg)| {
             all.iter()
                 .find(|s| s.node() == node)
-                .ok_or(PipelineError::MissingNode {
+                .ok_or(MemoryError::MissingNode {
                     node,
                     segment: seg.kind.name(),
                 })
@@ -166,7 +162,7 @@ pub fn fuse_session(
         (a.max(s.base_ms[0]), b.min(s.base_ms[s.base_ms.len() - 1]))
     });
     if t1 - t0 < 2.0 * GRID_STEP_MS {
-        return Err(PipelineError::NoOverlap);
+        return Err(MemoryError::NoOverlap);
     }
     let t0 = t0.ceil();
     let grid: Vec<f64> = (0..)
@@ -174,7 +170,10 @@ pub fn fuse_session(
         .take_while(|&t| t <= t1)
         .collect();
 
-    let gridded: Vec<GridSignals> = streams.iter().map(|s| signals_on_grid(s, &grid)).collect();
+    let gridded: Vec<_> = streams
+        .iter()
+        .map(|s| crate::grid::signals_on_grid(&s.base_ms, &s.stream.samples, &grid))
+        .collect();
     let signals: Vec<NodeSignals<'_>> = gridded
         .iter()
         .map(|(gyro, acc)| NodeSignals {
@@ -207,7 +206,7 @@ fn fuse_gesture(
     margin_ms: f64,
     athlete: &Athlete<'_>,
     settings: &PipelineSettings,
-) -> Result<FusedGesture, PipelineError> {
+) -> Result<FusedGesture, MemoryError> {
     let skeleton = athlete.skeleton;
     let base_ms = grid[framing.start..=framing.end].to_vec();
     let (from_ms, to_ms) = (
@@ -224,52 +223,28 @@ fn fuse_gesture(
         let first = s.index_at(from_ms);
         let last = (s.index_at(to_ms) + 2).min(s.base_ms.len());
         let q = smooth_stream(&settings.orientation, &s.stream, first..last);
-        input.nodes.push(s.on_grid(&q, first, &base_ms));
+        let on = crate::grid::on_grid(&s.base_ms, &s.stream.samples, &q, first, &base_ms);
+        input.nodes.push(on.stream);
     }
-    let error = |source| PipelineError::Input {
+    let error = |source| MemoryError::Input {
         start_base_ms: base_ms[0],
         source,
     };
-    let mut output = fuse_direct(skeleton, &input, &settings.kinetics).map_err(error)?;
+    // the one release finder (the store's path uses it too): the peak hand
+    // speed, for a hand that holds the ball
     let holds_ball = skeleton.held.as_ref().is_some_and(|h| {
         skeleton.segments.get(h.segment).map(|s| s.kind) == Some(SegmentKind::Hand)
     });
-    let mut release_sample = None;
     if holds_ball {
-        let angles = inkine_fusion::angles::angle_series(skeleton, &output, athlete.handedness);
-        if let Some(m) = pitch_metrics(skeleton, &output, &angles, None) {
-            input.release_sample = Some(m.ball_release_index);
-            release_sample = input.release_sample;
-            output = fuse_direct(skeleton, &input, &settings.kinetics).map_err(error)?;
-        }
+        input.release_sample =
+            release_at_peak_hand_speed(skeleton, &input, &settings.kinetics).map_err(error)?;
     }
+    let release_sample = input.release_sample;
+    let output = fuse_direct(skeleton, &input, &settings.kinetics).map_err(error)?;
     Ok(FusedGesture {
         framing,
         base_ms,
         release_sample,
         output,
     })
-}
-
-/// A node's gyro and accelerometer, linearly interpolated onto the grid (the
-/// nearest sample outside the node's recording), for framing.
-fn signals_on_grid(s: &AlignedStream, grid: &[f64]) -> GridSignals {
-    let last = s.base_ms.len() - 1;
-    grid.iter()
-        .map(|&t| {
-            let i = s.index_at(t).min(last.saturating_sub(1));
-            let j = (i + 1).min(last);
-            let span = s.base_ms[j] - s.base_ms[i];
-            let u = if span > 0.0 {
-                ((t - s.base_ms[i]) / span).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let (a, b) = (&s.stream.samples[i], &s.stream.samples[j]);
-            (
-                a.angular_rate_rad_s.lerp(&b.angular_rate_rad_s, u),
-                a.specific_force_m_s2.lerp(&b.specific_force_m_s2, u),
-            )
-        })
-        .unzip()
 }
