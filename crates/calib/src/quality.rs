@@ -133,19 +133,31 @@ pub fn not_finite(code: &'static str, subject: &str, value: f64, unit: &'static 
 // ---------------------------------------------------------------------------------
 // Bounds.
 
-/// Mounting farther than this from the nominal site is a notice, °.
+/// A mounting whose node axis nominally along the bone is tilted farther than this
+/// from the segment's long axis is a notice, °.
 ///
-/// A node strapped or taped on the flat face of a segment sits within a few degrees of
-/// that face (the straps and the skin roll it by 5–15° at most); 20° is beyond any
-/// careful placement and worth checking.
+/// The deviation from the nominal site is split into a *tilt* of the node's long axis
+/// away from the segment's (ISB Y, proximal) and a *twist* about the segment's long
+/// axis. A node strapped or taped along a limb or the trunk keeps its long axis within
+/// a few degrees of the bone's (the straps and the skin tilt it by 5–15° at most); 20°
+/// is beyond any careful placement and worth checking. The twist is another matter:
+/// where round the limb the node sits is free (the thesis measured offsets up to 60°
+/// about the upper arm's axis), and the alignment measures it, so it is bounded by
+/// [`MOUNTING_TWIST_NOTICE_DEG`] only.
 pub const MOUNTING_NOTICE_DEG: f64 = 20.0;
 
-/// Mounting farther than this from the nominal site means the inputs are wrong, °.
+/// A tilt of the node's long axis from the segment's beyond this means the inputs are
+/// wrong, °.
 ///
-/// A node on a segment's face cannot sit 35° off it: the node is on another segment or
-/// face than the session says, the nominal axis map is the wrong one, or the athlete
-/// was not in the alignment pose.
+/// A node on a segment cannot lie 35° across it: the node is on another segment than
+/// the session says, the nominal axis map is the wrong one, or the athlete was not in
+/// the alignment pose.
 pub const MOUNTING_LIMIT_DEG: f64 = 35.0;
+
+/// A twist about the segment's long axis beyond this is a notice, °: more than the
+/// 60° the thesis saw on the upper arm, so the node may be on another face than the
+/// session's placement says (which moves its lever arm, not its measured orientation).
+pub const MOUNTING_TWIST_NOTICE_DEG: f64 = 75.0;
 
 /// Compass readings spread farther than this from their mean during the alignment pose
 /// is a notice, °.
@@ -232,12 +244,52 @@ fn flag(
     }
 }
 
-/// The flags of a mounting deviation of `deviation_deg` from the nominal site.
-fn deviation_flags(what: &str, deviation_deg: f64) -> Vec<Flag> {
-    if !deviation_deg.is_finite() {
-        return vec![not_finite("mounting_not_finite", what, deviation_deg, "°")];
+/// A measured mounting against the nominal one, both node-to-segment: the tilt of the
+/// node's nominally proximal axis away from the segment's long axis (ISB Y), and the
+/// twist about that axis, both in degrees.
+pub fn tilt_and_twist_deg(
+    measured_segment_from_node: &inkine_frames::Orientation,
+    nominal_segment_from_node: &inkine_frames::Orientation,
+) -> (f64, f64) {
+    let d = measured_segment_from_node * nominal_segment_from_node.inverse();
+    let y = nalgebra::Vector3::y();
+    let tilt = (d * y).angle(&y);
+    // the twist: d with its swing of the long axis taken out
+    let swing = nalgebra::UnitQuaternion::rotation_between(&y, &(d * y))
+        .unwrap_or_else(nalgebra::UnitQuaternion::identity);
+    let twist = (swing.inverse() * d).angle();
+    (tilt.to_degrees(), twist.to_degrees())
+}
+
+/// The flags of a mounting `tilt_deg` and `twist_deg` from the nominal site
+/// ([`tilt_and_twist_deg`]).
+fn deviation_flags(what: &str, tilt_deg: f64, twist_deg: f64) -> Vec<Flag> {
+    if !tilt_deg.is_finite() || !twist_deg.is_finite() {
+        return vec![not_finite(
+            "mounting_not_finite",
+            what,
+            tilt_deg + twist_deg,
+            "°",
+        )];
     }
-    if deviation_deg > MOUNTING_LIMIT_DEG {
+    let mut flags = Vec::new();
+    if twist_deg > MOUNTING_TWIST_NOTICE_DEG {
+        flags.push(flag(
+            "mounting_twist_unusual",
+            Severity::Notice,
+            what,
+            twist_deg,
+            MOUNTING_TWIST_NOTICE_DEG,
+            "°",
+            format!(
+                "the node is turned {twist_deg:.1}° about the segment's long axis from its \
+                 nominal site (more than {MOUNTING_TWIST_NOTICE_DEG}°): check that it is on \
+                 the face the session's placement says"
+            ),
+        ));
+    }
+    let deviation_deg = tilt_deg;
+    flags.extend(if deviation_deg > MOUNTING_LIMIT_DEG {
         vec![flag(
             "mounting_implausible",
             Severity::InputsWrong,
@@ -246,9 +298,9 @@ fn deviation_flags(what: &str, deviation_deg: f64) -> Vec<Flag> {
             MOUNTING_LIMIT_DEG,
             "°",
             format!(
-                "the measured mounting is {deviation_deg:.1}° from the nominal site (more than \
-                 {MOUNTING_LIMIT_DEG}°): the node is on another segment or face than the session \
-                 says, or the athlete was not in the alignment pose"
+                "the node's long axis lies {deviation_deg:.1}° across the segment's (more than \
+                 {MOUNTING_LIMIT_DEG}°): the node is on another segment than the session says, \
+                 or the athlete was not in the alignment pose"
             ),
         )]
     } else if deviation_deg > MOUNTING_NOTICE_DEG {
@@ -260,19 +312,23 @@ fn deviation_flags(what: &str, deviation_deg: f64) -> Vec<Flag> {
             MOUNTING_NOTICE_DEG,
             "°",
             format!(
-                "the measured mounting is {deviation_deg:.1}° from the nominal site (more than \
+                "the node's long axis lies {deviation_deg:.1}° across the segment's (more than \
                  {MOUNTING_NOTICE_DEG}°): check how the node sits"
             ),
         )]
     } else {
         Vec::new()
-    }
+    });
+    flags
 }
 
 /// The measured mounting against the nominal site: nothing before alignment.
 pub fn check_mounting(what: &str, mounting: &Mounting) -> Vec<Flag> {
-    match mounting.deviation_from_nominal_rad() {
-        Some(d) => deviation_flags(what, d.to_degrees()),
+    match mounting.measured_segment_from_node {
+        Some(m) => {
+            let (tilt, twist) = tilt_and_twist_deg(&m, &mounting.axis_map.segment_from_node());
+            deviation_flags(what, tilt, twist)
+        }
         None => Vec::new(),
     }
 }
@@ -280,11 +336,9 @@ pub fn check_mounting(what: &str, mounting: &Mounting) -> Vec<Flag> {
 /// An alignment result (from [`crate::procedure::align_node`]) against the node's
 /// nominal axis map: its mounting deviation, compass spread and tilt disagreement.
 pub fn check_alignment(what: &str, alignment: &Alignment, nominal: &AxisMap) -> Vec<Flag> {
-    let deviation_deg = alignment
-        .segment_from_node
-        .angle_to(&nominal.segment_from_node())
-        .to_degrees();
-    let mut flags = deviation_flags(what, deviation_deg);
+    let (tilt, twist) =
+        tilt_and_twist_deg(&alignment.segment_from_node, &nominal.segment_from_node());
+    let mut flags = deviation_flags(what, tilt, twist);
     let spread_deg = alignment.compass_spread_rad.to_degrees();
     if !spread_deg.is_finite() {
         flags.push(not_finite(
@@ -452,7 +506,7 @@ fn channel_flags(what: &str, sensor: Sensor, channel: &ChannelCal) -> Vec<Flag> 
 /// A node's stored calibration: every per-axis channel of the four sensors (slope
 /// against the datasheet, offset, at-rest sigma; a full 3×3 model, when present,
 /// is not checked) and its mounting ([`check_mounting`]). Subjects read
-/// "node N <sensor> <axis>".
+/// `node N <sensor> <axis>`.
 pub fn check_calibration(cal: &NodeCalibration) -> Vec<Flag> {
     let mut flags = Vec::new();
     for sensor in Sensor::ALL {
@@ -608,14 +662,37 @@ mod tests {
         flags.iter().map(|f| f.code).collect()
     }
 
+    /// A mounting tilted `deg` across the segment's long axis.
     fn mounted_off_by(deg: f64) -> Mounting {
         Mounting {
             axis_map: AxisMap::IDENTITY,
             measured_segment_from_node: Some(UnitQuaternion::from_axis_angle(
-                &Vector3::y_axis(),
+                &Vector3::x_axis(),
                 deg.to_radians(),
             )),
         }
+    }
+
+    #[test]
+    fn a_twist_about_the_long_axis_is_free_up_to_its_notice() {
+        let twisted = |deg: f64| Mounting {
+            axis_map: AxisMap::IDENTITY,
+            measured_segment_from_node: Some(
+                UnitQuaternion::from_axis_angle(&Vector3::y_axis(), deg.to_radians())
+                    * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 3f64.to_radians()),
+            ),
+        };
+        // the thesis' upper arm: 58° round the arm, 3° of tilt
+        assert!(check_mounting("ua", &twisted(58.0)).is_empty());
+        let f = check_mounting("ua", &twisted(100.0));
+        assert_eq!(codes(&f), ["mounting_twist_unusual"]);
+        assert!(!inputs_wrong(&f));
+        let m = twisted(58.0).measured_segment_from_node.unwrap();
+        let (tilt, twist) = tilt_and_twist_deg(&m, &UnitQuaternion::identity());
+        assert!(
+            (tilt - 3.0).abs() < 0.1 && (twist - 58.0).abs() < 0.2,
+            "{tilt} {twist}"
+        );
     }
 
     fn alignment(off_deg: f64, spread_deg: f64, tilt_deg: f64) -> Alignment {

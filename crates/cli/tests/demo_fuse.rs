@@ -222,15 +222,21 @@ fn demo_fuses_plausible_pitches_and_fuse_is_idempotent() {
     let summary = &stats[0]["summary"];
     assert_eq!(summary["gestures"].as_u64(), Some(pitches as u64));
 
-    // fuse again: every table keeps its row count
-    let before = counts(&db);
+    // fuse again: every table keeps its row count but the log of runs,
+    // which gains one a run
+    let without_runs = |db: &std::path::Path| -> Vec<(String, u64)> {
+        counts(db).into_iter().filter(|(t, _)| t != "RUN").collect()
+    };
+    let before = without_runs(&db);
+    let runs_before = count(&db, "RUN");
     assert!(count(&db, "GESTURE_PHYSICS") > 0);
     assert_eq!(count(&db, "SWING_METADATA"), pitches as u64);
     assert_eq!(count(&db, "SWING_SEGMENT_METADATA"), 5 * pitches as u64);
     let fused = json(&db, &["fuse", "--json"]);
     assert_eq!(fused["fused"].as_array().unwrap().len(), pitches);
     ok(&db, &["fuse"]);
-    assert_eq!(counts(&db), before);
+    assert_eq!(without_runs(&db), before);
+    assert_eq!(count(&db, "RUN"), runs_before + 2);
 }
 
 #[test]

@@ -209,14 +209,32 @@ fn rig_recordings_give_the_true_calibration_and_the_pose_the_placement() {
         ],
     );
     assert_eq!(aligned.as_array().unwrap().len(), 2);
+    let session_id = inkine_store::SessionId(sid.parse().unwrap());
+    let recorded = || {
+        inkine_store::Store::open(&db)
+            .unwrap()
+            .session_inputs(session_id)
+            .unwrap()
+    };
     for id in [1u8, 3] {
         let node = session.nodes.iter().find(|n| n.node.id() == id).unwrap();
-        let stored: NodeCalibration = inkine_store::Store::open(&db)
-            .unwrap()
-            .node_model(id)
-            .unwrap()
-            .unwrap();
-        let measured = stored.mounting.measured_segment_from_node.expect("aligned");
+        let store = inkine_store::Store::open(&db).unwrap();
+        // the session's own mounting version, with its calibration recorded beside it
+        let input = recorded().into_iter().find(|i| i.node == id).unwrap();
+        assert!(
+            input.calibration.is_some(),
+            "align records the calibration it used"
+        );
+        let mounting: inkine_calib::Mounting = store.mounting(input.mounting.unwrap()).unwrap();
+        let source = store.mounting_version(input.mounting.unwrap()).unwrap();
+        assert_eq!(source.session, Some(session_id));
+        assert_eq!(source.source.how, "alignment pose");
+        assert_eq!(
+            source.source.files[0].sha256.len(),
+            64,
+            "the pose image's hash"
+        );
+        let measured = mounting.measured_segment_from_node.expect("aligned");
         let truth = nalgebra::UnitQuaternion::from_rotation_matrix(
             &nalgebra::Rotation3::from_matrix_unchecked(*node.placement.node_to_segment.matrix()),
         );
@@ -226,15 +244,13 @@ fn rig_recordings_give_the_true_calibration_and_the_pose_the_placement() {
             truth.angle().to_degrees()
         );
         assert!(err < 2.0, "node {id}: {err:.2}° from the true placement");
-        // a later rig calibration keeps the measured mounting
+        // a later rig calibration is a new version; the session keeps its own
         if id == 1 {
+            let before = recorded();
             ok(&db, &args(&calibrate_args(1, &sheets(&sim, 1))));
-            let again: NodeCalibration = inkine_store::Store::open(&db)
-                .unwrap()
-                .node_model(1)
-                .unwrap()
-                .unwrap();
-            assert_eq!(again.mounting, stored.mounting);
+            assert_eq!(recorded(), before);
+            let store = inkine_store::Store::open(&db).unwrap();
+            assert!(store.latest_calibration(1).unwrap() > input.calibration);
         }
     }
 }

@@ -58,14 +58,41 @@ fn without_times(text: &str) -> String {
     out
 }
 
+/// `csv` with the runs its rows name blanked: one `process` is one run where
+/// the three commands are three, and run ids differ, the results do not.
+fn without_runs(csv: &str) -> String {
+    let mut lines = csv.lines();
+    let Some(header) = lines.next() else {
+        return String::new();
+    };
+    let runs: Vec<usize> = header
+        .split(',')
+        .enumerate()
+        .filter(|(_, c)| c.ends_with("RUN_ID"))
+        .map(|(i, _)| i)
+        .collect();
+    let mut out = vec![header.to_string()];
+    for line in lines {
+        let cells: Vec<&str> = line
+            .split(',')
+            .enumerate()
+            .map(|(i, c)| if runs.contains(&i) { "<run>" } else { c })
+            .collect();
+        out.push(cells.join(","));
+    }
+    out.join("\n")
+}
+
 /// Every table of `db` as `inkine export --table` writes it, without the
-/// times its rows were written.
+/// times its rows were written and the runs that wrote them (the RUN table
+/// itself is left out).
 fn tables(db: &Path) -> Vec<(String, String)> {
     counts(db)
         .into_iter()
+        .filter(|(table, _)| table != "RUN")
         .map(|(table, _)| {
             let csv = ok(db, &["export", "--table", &table]);
-            (table, without_times(&csv))
+            (table, without_runs(&without_times(&csv)))
         })
         .collect()
 }

@@ -205,7 +205,7 @@ pub struct QualityFlag {
     pub message: String,
 }
 
-const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
+const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%SZ', 'now')";
 
 fn to_json<T: Serialize>(what: &'static str, v: &T) -> Result<String> {
     serde_json::to_string(v).map_err(|e| StoreError::Invalid {

@@ -15,6 +15,9 @@
 //! - the *predicted bat speed* is the speed of the bat's centre of mass (its sweet
 //!   spot, the point the simulator reports), the bat being the hand's held mass, from
 //!   the hand's velocity and angular velocity.
+//!
+//! [`plausibility`] checks the pitch metrics and joint angles against physiological
+//! bounds and flags what cannot come from a human.
 
 pub mod plausibility;
 mod summary;

@@ -293,74 +293,66 @@ struct MetricBounds {
     implausible_code: &'static str,
     raw_implausible_code: &'static str,
     not_finite_code: &'static str,
+    /// The metric's (peak, sample).
+    peak: fn(&PitchMetrics) -> (f64, usize),
 }
 
 const DEG_PER_RAD: f64 = 180.0 / core::f64::consts::PI;
 
-fn pitch_bounds() -> [(MetricBounds, fn(&PitchMetrics) -> (f64, usize)); 4] {
-    [
-        (
-            MetricBounds {
-                name: "peak internal-rotation velocity",
-                unit: "°/s",
-                to_unit: DEG_PER_RAD,
-                notice_above: Some(IR_VELOCITY_NOTICE_DEG_S),
-                limit: IR_VELOCITY_LIMIT_DEG_S,
-                raw_limit: Some(IR_VELOCITY_RAW_LIMIT_DEG_S),
-                unusual_code: "ir_velocity_unusual",
-                implausible_code: "ir_velocity_implausible",
-                raw_implausible_code: "ir_velocity_raw_implausible",
-                not_finite_code: "ir_velocity_not_finite",
-            },
-            |m| m.peak_internal_rotation_velocity_rad_s,
-        ),
-        (
-            MetricBounds {
-                name: "peak elbow varus moment",
-                unit: "N·m",
-                to_unit: 1.0,
-                notice_above: Some(ELBOW_VARUS_NOTICE_N_M),
-                limit: ELBOW_VARUS_LIMIT_N_M,
-                raw_limit: Some(RAW_MOMENT_LIMIT_N_M),
-                unusual_code: "elbow_varus_unusual",
-                implausible_code: "elbow_varus_implausible",
-                raw_implausible_code: "elbow_varus_raw_implausible",
-                not_finite_code: "elbow_varus_not_finite",
-            },
-            |m| m.peak_elbow_varus_n_m,
-        ),
-        (
-            MetricBounds {
-                name: "peak shoulder internal-rotation moment",
-                unit: "N·m",
-                to_unit: 1.0,
-                notice_above: Some(SHOULDER_IR_NOTICE_N_M),
-                limit: SHOULDER_IR_LIMIT_N_M,
-                raw_limit: Some(RAW_MOMENT_LIMIT_N_M),
-                unusual_code: "shoulder_ir_moment_unusual",
-                implausible_code: "shoulder_ir_moment_implausible",
-                raw_implausible_code: "shoulder_ir_moment_raw_implausible",
-                not_finite_code: "shoulder_ir_moment_not_finite",
-            },
-            |m| m.peak_shoulder_internal_rotation_n_m,
-        ),
-        (
-            MetricBounds {
-                name: "peak shoulder distraction force",
-                unit: "N",
-                to_unit: 1.0,
-                notice_above: Some(DISTRACTION_NOTICE_N),
-                limit: DISTRACTION_LIMIT_N,
-                raw_limit: Some(DISTRACTION_RAW_LIMIT_N),
-                unusual_code: "shoulder_distraction_unusual",
-                implausible_code: "shoulder_distraction_implausible",
-                raw_implausible_code: "shoulder_distraction_raw_implausible",
-                not_finite_code: "shoulder_distraction_not_finite",
-            },
-            |m| m.peak_shoulder_distraction_n,
-        ),
-    ]
-}
+const PITCH_BOUNDS: [MetricBounds; 4] = [
+    MetricBounds {
+        name: "peak internal-rotation velocity",
+        unit: "°/s",
+        to_unit: DEG_PER_RAD,
+        notice_above: Some(IR_VELOCITY_NOTICE_DEG_S),
+        limit: IR_VELOCITY_LIMIT_DEG_S,
+        raw_limit: Some(IR_VELOCITY_RAW_LIMIT_DEG_S),
+        unusual_code: "ir_velocity_unusual",
+        implausible_code: "ir_velocity_implausible",
+        raw_implausible_code: "ir_velocity_raw_implausible",
+        not_finite_code: "ir_velocity_not_finite",
+        peak: |m| m.peak_internal_rotation_velocity_rad_s,
+    },
+    MetricBounds {
+        name: "peak elbow varus moment",
+        unit: "N·m",
+        to_unit: 1.0,
+        notice_above: Some(ELBOW_VARUS_NOTICE_N_M),
+        limit: ELBOW_VARUS_LIMIT_N_M,
+        raw_limit: Some(RAW_MOMENT_LIMIT_N_M),
+        unusual_code: "elbow_varus_unusual",
+        implausible_code: "elbow_varus_implausible",
+        raw_implausible_code: "elbow_varus_raw_implausible",
+        not_finite_code: "elbow_varus_not_finite",
+        peak: |m| m.peak_elbow_varus_n_m,
+    },
+    MetricBounds {
+        name: "peak shoulder internal-rotation moment",
+        unit: "N·m",
+        to_unit: 1.0,
+        notice_above: Some(SHOULDER_IR_NOTICE_N_M),
+        limit: SHOULDER_IR_LIMIT_N_M,
+        raw_limit: Some(RAW_MOMENT_LIMIT_N_M),
+        unusual_code: "shoulder_ir_moment_unusual",
+        implausible_code: "shoulder_ir_moment_implausible",
+        raw_implausible_code: "shoulder_ir_moment_raw_implausible",
+        not_finite_code: "shoulder_ir_moment_not_finite",
+        peak: |m| m.peak_shoulder_internal_rotation_n_m,
+    },
+    MetricBounds {
+        name: "peak shoulder distraction force",
+        unit: "N",
+        to_unit: 1.0,
+        notice_above: Some(DISTRACTION_NOTICE_N),
+        limit: DISTRACTION_LIMIT_N,
+        raw_limit: Some(DISTRACTION_RAW_LIMIT_N),
+        unusual_code: "shoulder_distraction_unusual",
+        implausible_code: "shoulder_distraction_implausible",
+        raw_implausible_code: "shoulder_distraction_raw_implausible",
+        not_finite_code: "shoulder_distraction_not_finite",
+        peak: |m| m.peak_shoulder_distraction_n,
+    },
+];
 
 #[allow(clippy::too_many_arguments)]
 fn bound_flag(
@@ -440,7 +432,8 @@ pub fn check_pitch_metrics(raw: &PitchMetrics, low_passed: &PitchMetrics) -> Vec
             sample: Some(er_at),
         });
     }
-    for (b, get) in pitch_bounds() {
+    for b in &PITCH_BOUNDS {
+        let get = b.peak;
         let (lp, lp_at) = get(low_passed);
         let lp = lp * b.to_unit;
         let lp_subject = format!("{} (20 Hz)", b.name);
