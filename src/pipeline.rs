@@ -237,7 +237,7 @@ fn fuse_gesture(
     let mut release_sample = None;
     if holds_ball {
         let angles = inkine_fusion::angles::angle_series(skeleton, &output, athlete.handedness);
-        if let Some(m) = pitch_metrics(skeleton, &output, &angles, None) {
+        if let Some(m) = pitch_metrics(skeleton, &output, &angles, athlete.handedness, None) {
             input.release_sample = Some(m.ball_release_index);
             release_sample = input.release_sample;
             output = fuse_direct(skeleton, &input, &settings.kinetics).map_err(error)?;

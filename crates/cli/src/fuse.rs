@@ -353,7 +353,7 @@ pub(crate) fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fuse
         }
     };
     let angles = angle_series(&p.skeleton, &out, p.handedness);
-    let metrics = pitch_metrics(&p.skeleton, &out, &angles, None)
+    let metrics = pitch_metrics(&p.skeleton, &out, &angles, p.handedness, None)
         .ok_or_else(|| anyhow!("too few samples for pitch statistics"))?;
     let n = out.len().min(angles.len());
     let joints = out
@@ -402,6 +402,7 @@ pub(crate) fn fuse_one(p: &Prepared, mode: FusionModeArg) -> anyhow::Result<Fuse
             &p.skeleton,
             &out,
             &angles,
+            p.handedness,
             Some(metrics.ball_release_index),
             LAB_LOW_PASS_HZ,
         )

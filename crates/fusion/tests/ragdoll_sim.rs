@@ -15,6 +15,7 @@ use inkine_sim::body::Segment;
 use inkine_sim::gesture::GestureKind;
 use inkine_sim::scenario::Scenario;
 use inkine_sim::sensor::{MotionSource, SensorErrors};
+use inkine_sim::skeleton::Handedness;
 use inkine_sim::truth::TruthSample;
 use sim_support::skeleton::{node_of, orientation, skeleton_of, v3};
 
@@ -40,8 +41,20 @@ fn noise_free(kind: GestureKind, before_release_s: f64, after_s: f64) -> Case {
 
 /// [`noise_free`] sampled every `dt` s.
 fn noise_free_at(kind: GestureKind, before_release_s: f64, after_s: f64, dt: f64) -> Case {
+    noise_free_of(Handedness::Right, kind, before_release_s, after_s, dt)
+}
+
+/// [`noise_free_at`] of a `hand`ed athlete.
+fn noise_free_of(
+    hand: Handedness,
+    kind: GestureKind,
+    before_release_s: f64,
+    after_s: f64,
+    dt: f64,
+) -> Case {
     let scenario = Scenario {
         gestures: vec![kind],
+        hand,
         errors: SensorErrors::none(),
         lead_in_s: 1.0,
         rest_s: 1.0,
@@ -255,51 +268,68 @@ fn free_ragdoll_follows_the_noise_free_pitch() {
     }
 }
 
+/// The fusion's name for a simulator handedness.
+fn fusion_hand(hand: Handedness) -> inkine_fusion::skeleton::Handedness {
+    match hand {
+        Handedness::Right => inkine_fusion::skeleton::Handedness::Right,
+        Handedness::Left => inkine_fusion::skeleton::Handedness::Left,
+    }
+}
+
 #[test]
 fn pitch_metrics_match_the_truth_on_noise_free_data() {
-    let case = noise_free_pitch(0.25, 0.05);
-    let out =
-        fuse_direct(&case.skeleton, &case.input, &KineticsSettings::default()).expect("fuses");
-    let angles = angle_series(
-        &case.skeleton,
-        &out,
-        inkine_fusion::skeleton::Handedness::Right,
-    );
-    let m = inkine_fusion::stats::pitch_metrics(
-        &case.skeleton,
-        &out,
-        &angles,
-        case.input.release_sample,
-    )
-    .expect("arm");
-    let best = |f: &dyn Fn(&TruthSample) -> f64| {
-        case.truth
-            .iter()
-            .skip(1)
-            .map(f)
-            .fold(f64::NEG_INFINITY, f64::max)
-    };
-    let er = best(&|t| t.angles.shoulder_external_rotation_rad);
-    let varus = best(&|t| t.clinical.elbow_varus_moment_n_m);
-    let ir = best(&|t| t.clinical.shoulder_ir_moment_n_m);
-    let compression = best(&|t| t.clinical.shoulder_compression_n);
-    eprintln!(
-        "pitch metrics: max ER {:.2}° (truth {:.2}°), varus {:.2} N·m ({:.2}), IR moment {:.2} N·m ({:.2}), distraction {:.1} N ({:.1}), IR velocity {:.0} °/s",
-        m.max_external_rotation_rad.0.to_degrees(),
-        er.to_degrees(),
-        m.peak_elbow_varus_n_m.0,
-        varus,
-        m.peak_shoulder_internal_rotation_n_m.0,
-        ir,
-        m.peak_shoulder_distraction_n.0,
-        compression,
-        m.peak_internal_rotation_velocity_rad_s.0.to_degrees()
-    );
-    assert!((m.max_external_rotation_rad.0 - er).abs().to_degrees() < 0.1);
-    assert!((m.peak_elbow_varus_n_m.0 - varus).abs() < 0.005 * varus.abs());
-    assert!((m.peak_shoulder_internal_rotation_n_m.0 - ir).abs() < 0.005 * ir.abs());
-    assert!((m.peak_shoulder_distraction_n.0 - compression).abs() < 0.005 * compression.abs());
-    assert_eq!(m.ball_release_index, 250);
+    // The left-hander is the right-hander's pitch mirrored: its clinical peaks are the
+    // arm's own varus and IR moments, of the same sign as the right arm's.
+    for hand in [Handedness::Right, Handedness::Left] {
+        let case = noise_free_of(hand, GestureKind::Pitch, 0.25, 0.05, DT);
+        let out =
+            fuse_direct(&case.skeleton, &case.input, &KineticsSettings::default()).expect("fuses");
+        let angles = angle_series(&case.skeleton, &out, fusion_hand(hand));
+        let m = inkine_fusion::stats::pitch_metrics(
+            &case.skeleton,
+            &out,
+            &angles,
+            fusion_hand(hand),
+            case.input.release_sample,
+        )
+        .expect("arm");
+        let best = |f: &dyn Fn(&TruthSample) -> f64| {
+            case.truth
+                .iter()
+                .skip(1)
+                .map(f)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let er = best(&|t| t.angles.shoulder_external_rotation_rad);
+        let varus = best(&|t| t.clinical.elbow_varus_moment_n_m);
+        let ir = best(&|t| t.clinical.shoulder_ir_moment_n_m);
+        let compression = best(&|t| t.clinical.shoulder_compression_n);
+        eprintln!(
+            "{hand:?} pitch metrics: max ER {:.2}° (truth {:.2}°), varus {:.2} N·m ({:.2}), IR moment {:.2} N·m ({:.2}), distraction {:.1} N ({:.1}), IR velocity {:.0} °/s",
+            m.max_external_rotation_rad.0.to_degrees(),
+            er.to_degrees(),
+            m.peak_elbow_varus_n_m.0,
+            varus,
+            m.peak_shoulder_internal_rotation_n_m.0,
+            ir,
+            m.peak_shoulder_distraction_n.0,
+            compression,
+            m.peak_internal_rotation_velocity_rad_s.0.to_degrees()
+        );
+        assert!((m.max_external_rotation_rad.0 - er).abs().to_degrees() < 0.1);
+        assert!(
+            (m.peak_elbow_varus_n_m.0 - varus).abs() < 0.005 * varus.abs(),
+            "{hand:?}: varus {:.2} N·m, truth {varus:.2}",
+            m.peak_elbow_varus_n_m.0
+        );
+        assert!(
+            (m.peak_shoulder_internal_rotation_n_m.0 - ir).abs() < 0.005 * ir.abs(),
+            "{hand:?}: IR moment {:.2} N·m, truth {ir:.2}",
+            m.peak_shoulder_internal_rotation_n_m.0
+        );
+        assert!((m.peak_shoulder_distraction_n.0 - compression).abs() < 0.005 * compression.abs());
+        assert_eq!(m.ball_release_index, 250);
+    }
 }
 
 #[test]

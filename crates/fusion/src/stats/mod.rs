@@ -25,7 +25,7 @@ use nalgebra::Vector3;
 use crate::angles::{JointAngles, wrap_pi};
 use crate::kinetics::input::zero_phase_lowpass;
 use crate::kinetics::{FusionOutput, GestureInput};
-use crate::skeleton::{JointKind, SegmentKind, Skeleton};
+use crate::skeleton::{Handedness, JointKind, SegmentKind, Skeleton};
 
 const MPH_PER_M_S: f64 = 3600.0 / 1609.344;
 
@@ -212,16 +212,23 @@ pub fn swing_metadata(
 }
 
 /// The pitching metrics of a fused pitch, with its joint angles (from
-/// [`crate::angles::angle_series`]). `None` without the arm joints. These are
-/// the peaks of the 1 kHz series as fused; [`pitch_metrics_low_passed`] gives
-/// the ones a motion lab reports.
+/// [`crate::angles::angle_series`] with the same `handedness`). `None` without the
+/// arm joints. These are the peaks of the 1 kHz series as fused;
+/// [`pitch_metrics_low_passed`] gives the ones a motion lab reports.
+///
+/// The varus and internal-rotation moments are those of the throwing arm's own
+/// anatomy: a left arm is the mirror image of a right one, and a moment (an axial
+/// vector) changes sign about every axis the mirror keeps, so a left-hander's are
+/// the world moments' components negated, as the angles are mirrored in
+/// [`crate::angles::relative_isb`].
 pub fn pitch_metrics(
     skeleton: &Skeleton,
     out: &FusionOutput,
     angles: &[JointAngles],
+    handedness: Handedness,
     release_index: Option<usize>,
 ) -> Option<PitchMetrics> {
-    metrics(skeleton, out, angles, release_index, None)
+    metrics(skeleton, out, angles, handedness, release_index, None)
 }
 
 /// The cut-off of [`pitch_metrics_low_passed`] the CLI reports: the 20 Hz
@@ -241,10 +248,18 @@ pub fn pitch_metrics_low_passed(
     skeleton: &Skeleton,
     out: &FusionOutput,
     angles: &[JointAngles],
+    handedness: Handedness,
     release_index: Option<usize>,
     cutoff_hz: f64,
 ) -> Option<PitchMetrics> {
-    metrics(skeleton, out, angles, release_index, Some(cutoff_hz))
+    metrics(
+        skeleton,
+        out,
+        angles,
+        handedness,
+        release_index,
+        Some(cutoff_hz),
+    )
 }
 
 /// A scalar series through [`zero_phase_lowpass`].
@@ -261,6 +276,7 @@ fn metrics(
     skeleton: &Skeleton,
     out: &FusionOutput,
     angles: &[JointAngles],
+    handedness: Handedness,
     release_index: Option<usize>,
     cutoff_hz: Option<f64>,
 ) -> Option<PitchMetrics> {
@@ -308,11 +324,18 @@ fn metrics(
     let er = lp(er);
     let y_h = |k: usize| out.segments[ua].orientation[k] * Vector3::y();
     let z_f = |k: usize| out.segments[fa].orientation[k] * Vector3::z();
+    // The mirror that makes a left arm a right one (ISB z, segment x) keeps both
+    // axes, and flips the sign of a moment's component about them; the distraction
+    // force is a polar vector and keeps its sign.
+    let mirror = match handedness {
+        Handedness::Right => 1.0,
+        Handedness::Left => -1.0,
+    };
     let varus = lp((0..n)
-        .map(|k| el.moment_world_n_m[k].dot(&z_f(k)))
+        .map(|k| mirror * el.moment_world_n_m[k].dot(&z_f(k)))
         .collect());
     let internal_rotation = lp((0..n)
-        .map(|k| sh.moment_world_n_m[k].dot(&y_h(k)))
+        .map(|k| mirror * sh.moment_world_n_m[k].dot(&y_h(k)))
         .collect());
     let distraction = lp((0..n).map(|k| sh.force_world_n[k].dot(&y_h(k))).collect());
     Some(PitchMetrics {
@@ -528,7 +551,7 @@ mod tests {
             "ends at {}°",
             last.to_degrees()
         );
-        let m = pitch_metrics(&skeleton, &out, &angles, None).unwrap();
+        let m = pitch_metrics(&skeleton, &out, &angles, Handedness::Right, None).unwrap();
         let (v, _) = m.peak_internal_rotation_velocity_rad_s;
         assert!((v - rate).abs() < 1e-3 * rate, "peak IR velocity {v} rad/s");
         assert!((m.max_external_rotation_rad.0.to_degrees() - 30.0).abs() < 1e-6);
@@ -539,7 +562,7 @@ mod tests {
                 a.shoulder_external_rotation_rad += core::f64::consts::TAU;
             }
         }
-        let m = pitch_metrics(&skeleton, &out, &wrapped, None).unwrap();
+        let m = pitch_metrics(&skeleton, &out, &wrapped, Handedness::Right, None).unwrap();
         assert!((m.peak_internal_rotation_velocity_rad_s.0 - rate).abs() < 1e-3 * rate);
     }
 
@@ -565,9 +588,16 @@ mod tests {
         };
         // a 5 ms pulse (the arm-acceleration phase's sharpest): a lab sees much less
         varus_pulse(&mut out, 0.005);
-        let raw = pitch_metrics(&skeleton, &out, &angles, None).unwrap();
-        let lab =
-            pitch_metrics_low_passed(&skeleton, &out, &angles, None, LAB_LOW_PASS_HZ).unwrap();
+        let raw = pitch_metrics(&skeleton, &out, &angles, Handedness::Right, None).unwrap();
+        let lab = pitch_metrics_low_passed(
+            &skeleton,
+            &out,
+            &angles,
+            Handedness::Right,
+            None,
+            LAB_LOW_PASS_HZ,
+        )
+        .unwrap();
         assert!((raw.peak_elbow_varus_n_m.0 - 200.0).abs() < 1e-9);
         let ratio = lab.peak_elbow_varus_n_m.0 / raw.peak_elbow_varus_n_m.0;
         assert!((0.2..0.7).contains(&ratio), "5 ms pulse kept {ratio:.2}");
@@ -580,14 +610,69 @@ mod tests {
         );
         // a 100 ms bump passes
         varus_pulse(&mut out, 0.1);
-        let lab =
-            pitch_metrics_low_passed(&skeleton, &out, &angles, None, LAB_LOW_PASS_HZ).unwrap();
+        let lab = pitch_metrics_low_passed(
+            &skeleton,
+            &out,
+            &angles,
+            Handedness::Right,
+            None,
+            LAB_LOW_PASS_HZ,
+        )
+        .unwrap();
         assert!((lab.peak_elbow_varus_n_m.0 / 200.0 - 1.0).abs() < 0.01);
         // a steady IR rate stays what it is, and so does where ER starts
         let rate = lab.peak_internal_rotation_velocity_rad_s.0;
         assert!((rate - 2.6).abs() < 1e-3 * 2.6, "{rate}");
         assert!((lab.max_external_rotation_rad.0.to_degrees() - 30.0).abs() < 0.5);
         assert_eq!(lab.ball_release_index, raw.ball_release_index);
+    }
+
+    #[test]
+    fn a_left_arms_moments_are_mirrored() {
+        // The same humerus and forearm; a varus and an internal-rotation moment of the
+        // right arm (+z_f, +y_h) are a valgus and an external rotation of a left one,
+        // whose own varus and IR moments point the other way (−z_f, −y_h).
+        // 1.2 s, with a 100 ms bump in the middle that a lab's filter passes
+        let (skeleton, mut out) = internal_rotation_through_the_wrap(2.6);
+        let angles =
+            crate::angles::angle_series(&skeleton, &out, crate::skeleton::Handedness::Right);
+        let (ua, fa) = (
+            skeleton.index_of(SegmentKind::UpperArm).unwrap(),
+            skeleton.index_of(SegmentKind::Forearm).unwrap(),
+        );
+        let joint = |kind| {
+            out.joints
+                .iter()
+                .position(|j| j.kind == Some(kind))
+                .unwrap()
+        };
+        let (sh, el) = (joint(JointKind::Shoulder), joint(JointKind::Elbow));
+        let n = out.len();
+        let bump = |k: usize| (-((k as f64 - (n / 2) as f64) / 100.0).powi(2)).exp();
+        for k in 0..n {
+            let z_f = out.segments[fa].orientation[k] * Vector3::z();
+            let y_h = out.segments[ua].orientation[k] * Vector3::y();
+            out.joints[el].moment_world_n_m[k] = -z_f * 80.0 * bump(k);
+            out.joints[sh].moment_world_n_m[k] = -y_h * 60.0 * bump(k);
+        }
+        let right = pitch_metrics(&skeleton, &out, &angles, Handedness::Right, None).unwrap();
+        let left = pitch_metrics(&skeleton, &out, &angles, Handedness::Left, None).unwrap();
+        assert!((left.peak_elbow_varus_n_m.0 - 80.0).abs() < 1e-9);
+        assert!((left.peak_shoulder_internal_rotation_n_m.0 - 60.0).abs() < 1e-9);
+        assert_eq!(left.peak_elbow_varus_n_m.1, n / 2);
+        // For a right arm these are no varus and no IR moment at all.
+        assert!(right.peak_elbow_varus_n_m.0 < 1e-9);
+        assert!(right.peak_shoulder_internal_rotation_n_m.0 < 1e-9);
+        let lab = pitch_metrics_low_passed(
+            &skeleton,
+            &out,
+            &angles,
+            Handedness::Left,
+            None,
+            LAB_LOW_PASS_HZ,
+        )
+        .unwrap();
+        assert!((lab.peak_elbow_varus_n_m.0 / 80.0 - 1.0).abs() < 0.01);
     }
 
     /// An input whose node `i` reads a specific force peaking at (10 + i)·g at sample

@@ -58,11 +58,15 @@ pub fn v3(a: [f64; 3]) -> Vector3<f64> {
 /// (on: the free ragdoll enforces them), a free root (the pitcher strides) and the ball
 /// in the hand, or for a swing the fusion's default bat. `aligned` uses each node's
 /// true orientation on its segment (after node-to-segment alignment), else the nominal
-/// one (node axes along the segment's).
+/// one (node axes along the segment's). A left-handed athlete's segments are mirrored.
 pub fn skeleton_of(session: &Session, aligned: bool) -> Skeleton {
     let q = q_isb();
     let model = &session.truth[0].model;
     let body = &model.body;
+    let left = model.hand == inkine_sim::skeleton::Handedness::Left;
+    // A left-hander's chain is the right-hander's body mirrored across the sagittal
+    // plane (the simulator's z), as `inkine_sim::skeleton::athlete_chain` builds it.
+    let s = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, if left { -1.0 } else { 1.0 }));
     let segments = Segment::ALL
         .iter()
         .map(|&seg| {
@@ -77,9 +81,9 @@ pub fn skeleton_of(session: &Session, aligned: bool) -> Skeleton {
                 kind: kind_of(seg),
                 length_m: p.length_m,
                 mass_kg: p.mass_kg,
-                com_m: q.transpose() * p.com_m,
-                inertia_com_kg_m2: q.transpose() * p.inertia_com_kg_m2 * q,
-                distal_joint_m: q.transpose() * p.distal_joint_m,
+                com_m: q.transpose() * s * p.com_m,
+                inertia_com_kg_m2: q.transpose() * s * p.inertia_com_kg_m2 * s * q,
+                distal_joint_m: q.transpose() * s * p.distal_joint_m,
                 node: NodePlacement {
                     position_m: q.transpose() * placement.position_m,
                     segment_to_node: orientation(&(n2s.transpose() * q)),
@@ -98,7 +102,16 @@ pub fn skeleton_of(session: &Session, aligned: bool) -> Skeleton {
     let hand = body.segment(Segment::Hand);
     let ball_i = 2.0 / 5.0 * BALL_MASS_KG * BALL_RADIUS_M * BALL_RADIUS_M;
     let held = if session.truth[0].kind() == GestureKind::Swing {
-        HeldMass::bat(&BatModel::default(), 4, hand.length_m, Handedness::Right)
+        HeldMass::bat(
+            &BatModel::default(),
+            4,
+            hand.length_m,
+            if left {
+                Handedness::Left
+            } else {
+                Handedness::Right
+            },
+        )
     } else {
         HeldMass {
             segment: 4,
