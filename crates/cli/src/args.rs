@@ -5,6 +5,14 @@ use clap::{Args, Parser, Subcommand};
 use inkine_store::{GestureType, Hand, NodeFace, PlayerType};
 use std::path::PathBuf;
 
+/// A date argument, refused at parsing unless it is an ISO 8601 calendar date: the
+/// store's own check ([`inkine_store::check_iso_date`]), said before anything opens.
+fn iso_date(text: &str) -> Result<String, String> {
+    inkine_store::check_iso_date("date", text)
+        .map(|()| text.to_string())
+        .map_err(|e| e.to_string())
+}
+
 /// inkine: joint angles, forces and torques from wearable IMU nodes.
 ///
 /// A day's work: `init` a database, add the `player`, the `node`s and a
@@ -323,7 +331,7 @@ pub struct PlayerAdd {
     #[arg(long = "type", default_value = "pitcher")]
     pub player_type: PlayerType,
     /// Date of birth, YYYY-MM-DD.
-    #[arg(long)]
+    #[arg(long, value_parser = iso_date)]
     pub born: Option<String>,
     /// Age in years.
     #[arg(long)]
@@ -413,7 +421,7 @@ pub struct SessionAdd {
     #[arg(long)]
     pub player: i64,
     /// Session date, YYYY-MM-DD.
-    #[arg(long)]
+    #[arg(long, value_parser = iso_date)]
     pub date: String,
     /// A name to find the session by.
     #[arg(long)]

@@ -212,3 +212,33 @@ fn a_csv_without_a_column_is_one_line() {
         &["imu.csv", "no column \"ay\""],
     );
 }
+
+#[test]
+fn dates_that_are_not_iso_8601_change_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let (db, _) = setup(dir.path());
+    assert_eq!(count(&db, "PLAYER_SESSIONS"), 1);
+    for date in [
+        "14/12/2026",
+        "yesterday",
+        "2026-2-3",
+        "2026-02-30",
+        "2026-13-01",
+    ] {
+        let e = refused(&db, &session_add("1", date, "x", &[]), &[date]);
+        assert!(
+            e.contains("YYYY-MM-DD"),
+            "{date}: {e:?} does not name the form"
+        );
+        refused(
+            &db,
+            &player_add("Bad", "Date", "1.8", "80", &["--born", date]),
+            &[date, "YYYY-MM-DD"],
+        );
+    }
+    assert_eq!(count(&db, "PLAYER_SESSIONS"), 1);
+    // a real date, a leap day, is taken as given
+    let id = ok(&db, &session_add("1", "2028-02-29", "leap", &[]));
+    let shown = json(&db, &["session", "show", id.trim(), "--json"]);
+    assert_eq!(shown["session"]["date"], "2028-02-29", "{shown}");
+}

@@ -183,6 +183,59 @@ fn check_range(field: &'static str, v: f64, lo: f64, hi: f64, why: &'static str)
     }
 }
 
+/// What [`check_iso_date`] says a date must be.
+const ISO_DATE_FORM: &str = "an ISO 8601 calendar date YYYY-MM-DD, e.g. 2026-12-14";
+/// What [`check_iso_date`] says of a date in the form that no calendar has.
+const ISO_DATE_REAL: &str =
+    "not a calendar date: YYYY-MM-DD needs a month 01-12 and a day that month has";
+
+/// Year, month and day of an ISO 8601 calendar date in its extended form
+/// (`YYYY-MM-DD`, proleptic Gregorian, years 0000–9999), or `None` for anything
+/// else: another order or separator, a missing zero, a word, a 30 February.
+pub fn parse_iso_date(text: &str) -> Option<(u16, u8, u8)> {
+    let b = text.as_bytes();
+    let form = b.len() == 10
+        && b.iter().enumerate().all(|(i, &c)| match i {
+            4 | 7 => c == b'-',
+            _ => c.is_ascii_digit(),
+        });
+    if !form {
+        return None;
+    }
+    // ASCII digits only, so the slices are on char boundaries and parse.
+    let year: u16 = text[0..4].parse().ok()?;
+    let month: u8 = text[5..7].parse().ok()?;
+    let day: u8 = text[8..10].parse().ok()?;
+    let leap = year.is_multiple_of(4) && (!year.is_multiple_of(100) || year.is_multiple_of(400));
+    let days = match month {
+        1 | 3 | 5 | 7 | 8 | 10 | 12 => 31,
+        4 | 6 | 9 | 11 => 30,
+        2 if leap => 29,
+        2 => 28,
+        _ => return None,
+    };
+    (1..=days).contains(&day).then_some((year, month, day))
+}
+
+/// Checks that `value` of `field` is an ISO 8601 calendar date ([`parse_iso_date`]);
+/// the error names the value and the form expected. Every date the store writes goes
+/// through it, so that dates sort and compare as text.
+pub fn check_iso_date(field: &'static str, value: &str) -> Result<()> {
+    if parse_iso_date(value).is_some() {
+        return Ok(());
+    }
+    let form = value.len() == 10
+        && value.bytes().enumerate().all(|(i, c)| match i {
+            4 | 7 => c == b'-',
+            _ => c.is_ascii_digit(),
+        });
+    Err(StoreError::Invalid {
+        field,
+        value: value.to_string(),
+        why: if form { ISO_DATE_REAL } else { ISO_DATE_FORM },
+    })
+}
+
 impl NewPlayer {
     /// Checks that the values can belong to a human body: what the database
     /// would refuse, said before it is asked, and the proportions between
@@ -207,18 +260,7 @@ impl NewPlayer {
             check_range("age_years", age, 0.0, 120.0, "between 0 and 120 years")?;
         }
         if let Some(dob) = &self.date_of_birth {
-            let ok = dob.len() == 10
-                && dob.bytes().enumerate().all(|(i, b)| match i {
-                    4 | 7 => b == b'-',
-                    _ => b.is_ascii_digit(),
-                });
-            if !ok {
-                return Err(StoreError::Invalid {
-                    field: "date_of_birth",
-                    value: dob.clone(),
-                    why: "an ISO date YYYY-MM-DD",
-                });
-            }
+            check_iso_date("date_of_birth", dob)?;
         }
         if let Some(a) = &self.anthropometrics {
             let h = self.height_m;
@@ -364,7 +406,7 @@ impl NodePlacement {
 pub struct NewSession {
     /// The player.
     pub player: PlayerId,
-    /// ISO date.
+    /// ISO 8601 calendar date, YYYY-MM-DD ([`check_iso_date`]).
     pub date: String,
     /// A name to find it by.
     pub name: String,
@@ -372,6 +414,15 @@ pub struct NewSession {
     pub player_type: PlayerType,
     /// Node placement.
     pub placement: NodePlacement,
+}
+
+impl NewSession {
+    /// Checks the date ([`check_iso_date`]) and the placement
+    /// ([`NodePlacement::validate`]).
+    pub fn validate(&self) -> Result<()> {
+        check_iso_date("date", &self.date)?;
+        self.placement.validate()
+    }
 }
 
 /// A stored session.
@@ -514,4 +565,71 @@ pub struct ImportRecord {
     pub samples_stored: u64,
     /// Samples outside every gesture (not stored, as in the thesis).
     pub samples_outside_gestures: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn iso_dates_parse_to_their_fields() {
+        assert_eq!(parse_iso_date("2026-12-14"), Some((2026, 12, 14)));
+        assert_eq!(parse_iso_date("2026-01-01"), Some((2026, 1, 1)));
+        assert_eq!(parse_iso_date("2026-12-31"), Some((2026, 12, 31)));
+        assert_eq!(parse_iso_date("2026-04-30"), Some((2026, 4, 30)));
+        // leap years: every 4th, not every 100th, every 400th
+        assert_eq!(parse_iso_date("2024-02-29"), Some((2024, 2, 29)));
+        assert_eq!(parse_iso_date("2000-02-29"), Some((2000, 2, 29)));
+        assert_eq!(parse_iso_date("2026-02-28"), Some((2026, 2, 28)));
+    }
+
+    #[test]
+    fn other_forms_and_impossible_dates_are_refused() {
+        for text in [
+            "14/12/2026",
+            "12/14/2026",
+            "yesterday",
+            "",
+            "2026-1-14",
+            "2026-12-4",
+            "26-12-14",
+            "2026/12/14",
+            "20261214",
+            "2026-12-14T10:00",
+            " 2026-12-14",
+            "2026-12-14 ",
+            "+2026-12-14",
+            "2026-١٢-14",
+        ] {
+            assert_eq!(parse_iso_date(text), None, "{text:?}");
+        }
+        for text in [
+            "2026-00-10",
+            "2026-13-01",
+            "2026-12-00",
+            "2026-12-32",
+            "2026-04-31",
+            "2026-02-29",
+            "1900-02-29",
+            "2024-02-30",
+        ] {
+            assert_eq!(parse_iso_date(text), None, "{text:?}");
+        }
+    }
+
+    #[test]
+    fn the_error_names_the_value_and_the_form() {
+        let e = check_iso_date("date", "14/12/2026")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("14/12/2026") && e.contains("YYYY-MM-DD"), "{e}");
+        let e = check_iso_date("date", "2026-02-30")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("2026-02-30") && e.contains("not a calendar date"),
+            "{e}"
+        );
+        assert!(check_iso_date("date", "2026-02-28").is_ok());
+    }
 }

@@ -122,10 +122,11 @@ pub(crate) fn import_by_hash(conn: &Connection, sha256: &str) -> Result<Option<I
 }
 
 impl Store {
-    /// Adds a session with its node placement; the player and every placed
-    /// node must exist.
+    /// Adds a session with its node placement; the date must be an ISO 8601
+    /// calendar date ([`NewSession::validate`]), the player and every placed node
+    /// must exist.
     pub fn add_session(&mut self, s: &NewSession) -> Result<SessionId> {
-        s.placement.validate()?;
+        s.validate()?;
         let tx = self.conn.transaction()?;
         let player: Option<i64> = tx
             .query_row(
@@ -275,7 +276,7 @@ mod tests {
                 standoff_waist_node_m: Some(-0.1),
                 ..placement
             },
-            ..s
+            ..s.clone()
         };
         assert!(matches!(
             store.add_session(&bad),
@@ -284,6 +285,18 @@ mod tests {
                 ..
             })
         ));
+        assert_eq!(store.sessions(None).unwrap().len(), 1);
+        // so is a date that is not ISO 8601
+        for date in ["14/12/2026", "yesterday", "2026-02-30"] {
+            let bad = NewSession {
+                date: date.into(),
+                ..s.clone()
+            };
+            assert!(matches!(
+                store.add_session(&bad),
+                Err(StoreError::Invalid { field: "date", .. })
+            ));
+        }
         assert_eq!(store.sessions(None).unwrap().len(), 1);
     }
 }
