@@ -16,33 +16,33 @@ use std::path::Path;
 fn write_csv(store: &Store, out: &Path, fused: &[fuse::FusedGesture]) -> anyhow::Result<usize> {
     for f in fused {
         let file = out.join(format!("pitch-{}-joints.csv", f.number));
-        let w = std::fs::File::create(&file).with_context(|| file.display().to_string())?;
-        let mut w = std::io::BufWriter::new(w);
-        writeln!(
-            w,
-            "joint,sample_index,base_time_s,force_x_n,force_y_n,force_z_n,torque_x_n_m,torque_y_n_m,torque_z_n_m,angle_x_rad,angle_y_rad,angle_z_rad"
-        )?;
-        for j in store.physics(f.gesture)? {
-            for s in &j.samples {
-                writeln!(
-                    w,
-                    "{},{},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.5},{:.5},{:.5}",
-                    j.joint,
-                    s.sample_index,
-                    s.base_time_s,
-                    s.force_n[0],
-                    s.force_n[1],
-                    s.force_n[2],
-                    s.torque_n_m[0],
-                    s.torque_n_m[1],
-                    s.torque_n_m[2],
-                    s.angle_rad[0],
-                    s.angle_rad[1],
-                    s.angle_rad[2]
-                )?;
+        crate::output::write_atomically(&file, |w| {
+            writeln!(
+                w,
+                "joint,sample_index,base_time_s,force_x_n,force_y_n,force_z_n,torque_x_n_m,torque_y_n_m,torque_z_n_m,angle_x_rad,angle_y_rad,angle_z_rad"
+            )?;
+            for j in store.physics(f.gesture)? {
+                for s in &j.samples {
+                    writeln!(
+                        w,
+                        "{},{},{:.4},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.5},{:.5},{:.5}",
+                        j.joint,
+                        s.sample_index,
+                        s.base_time_s,
+                        s.force_n[0],
+                        s.force_n[1],
+                        s.force_n[2],
+                        s.torque_n_m[0],
+                        s.torque_n_m[1],
+                        s.torque_n_m[2],
+                        s.angle_rad[0],
+                        s.angle_rad[1],
+                        s.angle_rad[2]
+                    )?;
+                }
             }
-        }
-        w.flush().with_context(|| file.display().to_string())?;
+            Ok(())
+        })?;
     }
     Ok(fused.len())
 }

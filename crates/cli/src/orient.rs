@@ -2,11 +2,12 @@
 //! the units and earth frame the user works in.
 
 use crate::args::OrientArgs;
+use crate::output::write_out;
 use anyhow::Context;
 use inkine_fusion::frames::EarthFrame;
 use inkine_fusion::orientation::{HeadingInput, OrientationFilter, Settings};
 use nalgebra::Vector3;
-use std::io::{BufRead, BufWriter, Write};
+use std::io::BufRead;
 
 /// Finds a column by any of its accepted names, case-insensitively.
 fn find(header: &[String], names: &[&str]) -> Option<usize> {
@@ -145,70 +146,69 @@ pub fn run(a: &OrientArgs) -> anyhow::Result<()> {
         Settings::six_axis()
     };
     let mut filter = OrientationFilter::new(settings);
-    let out: Box<dyn Write> = match &a.out {
-        Some(p) => Box::new(std::fs::File::create(p).with_context(|| p.display().to_string())?),
-        None => Box::new(std::io::stdout().lock()),
-    };
-    let mut out = BufWriter::new(out);
-    writeln!(out, "t_s,qw,qx,qy,qz")?;
-    let mut last_t: Option<f64> = None;
-    for (i, line) in lines.enumerate() {
-        let line_no = i + 2;
-        let line = line.with_context(|| file.clone())?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        let num = |c: usize| -> anyhow::Result<f64> {
-            let s = cells.get(c).ok_or_else(|| {
-                anyhow::anyhow!("{file}:{line_no}: no value in column {:?}", header[c])
-            })?;
-            s.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    anyhow::anyhow!(
-                        "{file}:{line_no}: {:?} in column {:?} is not a number",
-                        s,
-                        header[c]
+    // a bad line half way leaves no half-written --out file
+    write_out(a.out.as_deref(), |out| {
+        writeln!(out, "t_s,qw,qx,qy,qz")?;
+        let mut last_t: Option<f64> = None;
+        for (i, line) in lines.enumerate() {
+            let line_no = i + 2;
+            let line = line.with_context(|| file.clone())?;
+            if line.trim().is_empty() {
+                continue;
+            }
+            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+            let num = |c: usize| -> anyhow::Result<f64> {
+                let s = cells.get(c).ok_or_else(|| {
+                    anyhow::anyhow!("{file}:{line_no}: no value in column {:?}", header[c])
+                })?;
+                s.parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        anyhow::anyhow!(
+                            "{file}:{line_no}: {:?} in column {:?} is not a number",
+                            s,
+                            header[c]
+                        )
+                    })
+            };
+            let v3 = |c: [usize; 3], k: f64| -> anyhow::Result<Vector3<f64>> {
+                Ok(Vector3::new(num(c[0])? * k, num(c[1])? * k, num(c[2])? * k))
+            };
+            let t = match (time, dt_fixed) {
+                (_, Some(dt)) => (i as f64) * dt,
+                (Some(c), None) => num(c)? * time_scale,
+                (None, None) => unreachable!("checked above"),
+            };
+            let dt = match (dt_fixed, last_t) {
+                (Some(dt), _) => dt,
+                (None, Some(prev)) if t > prev => t - prev,
+                (None, Some(prev)) => {
+                    anyhow::bail!(
+                        "{file}:{line_no}: time {t} s does not increase (previous {prev} s)"
                     )
-                })
-        };
-        let v3 = |c: [usize; 3], k: f64| -> anyhow::Result<Vector3<f64>> {
-            Ok(Vector3::new(num(c[0])? * k, num(c[1])? * k, num(c[2])? * k))
-        };
-        let t = match (time, dt_fixed) {
-            (_, Some(dt)) => (i as f64) * dt,
-            (Some(c), None) => num(c)? * time_scale,
-            (None, None) => unreachable!("checked above"),
-        };
-        let dt = match (dt_fixed, last_t) {
-            (Some(dt), _) => dt,
-            (None, Some(prev)) if t > prev => t - prev,
-            (None, Some(prev)) => {
-                anyhow::bail!("{file}:{line_no}: time {t} s does not increase (previous {prev} s)")
+                }
+                (None, None) => 0.0,
+            };
+            last_t = Some(t);
+            let w = v3(gyro, gyro_scale)?;
+            let f = v3(acc, acc_scale)?;
+            let h = match mag {
+                Some(m) => Some(HeadingInput::Magnetometer(v3(m, 1.0)?)),
+                None => None,
+            };
+            if dt > 0.0 {
+                filter.update(&w, Some(&f), h.as_ref(), dt);
+            } else {
+                // the first sample: no interval to integrate over, just look
+                filter.update_acc(&f);
+                if let Some(h) = &h {
+                    filter.update_heading(h);
+                }
             }
-            (None, None) => 0.0,
-        };
-        last_t = Some(t);
-        let w = v3(gyro, gyro_scale)?;
-        let f = v3(acc, acc_scale)?;
-        let h = match mag {
-            Some(m) => Some(HeadingInput::Magnetometer(v3(m, 1.0)?)),
-            None => None,
-        };
-        if dt > 0.0 {
-            filter.update(&w, Some(&f), h.as_ref(), dt);
-        } else {
-            // the first sample: no interval to integrate over, just look
-            filter.update_acc(&f);
-            if let Some(h) = &h {
-                filter.update_heading(h);
-            }
+            let q = frame.orientation_from_world(&filter.orientation());
+            writeln!(out, "{t},{},{},{},{}", q.w, q.i, q.j, q.k)?;
         }
-        let q = frame.orientation_from_world(&filter.orientation());
-        writeln!(out, "{t},{},{},{},{}", q.w, q.i, q.j, q.k)?;
-    }
-    out.flush()?;
-    Ok(())
+        Ok(())
+    })
 }

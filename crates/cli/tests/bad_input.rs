@@ -242,3 +242,83 @@ fn dates_that_are_not_iso_8601_change_nothing() {
     let shown = json(&db, &["session", "show", id.trim(), "--json"]);
     assert_eq!(shown["session"]["date"], "2028-02-29", "{shown}");
 }
+
+#[test]
+fn a_failed_export_leaves_no_file_and_keeps_the_old_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let (db, session, _) = setup_imported(dir.path(), 2);
+    let gesture =
+        json(&db, &["session", "show", &session, "--json"])["gestures"][0]["id"].to_string();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let names = || {
+        let mut v: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    // A failure after the output was opened (an unknown --data, table or gesture:
+    // the CSV writers find out while writing), and before (nothing fused to write).
+    let cases: [(&str, Vec<&str>, &str); 7] = [
+        (
+            "a.csv",
+            vec!["--gesture", &gesture, "--data", "bogus"],
+            "bogus",
+        ),
+        (
+            "b.csv",
+            vec!["--gesture", &gesture, "--node", "9"],
+            "node 9",
+        ),
+        ("c.csv", vec!["--table", "NO_SUCH_TABLE"], "NO_SUCH_TABLE"),
+        ("d.csv", vec!["--gesture", "999"], "no gesture with id 999"),
+        ("e.mcap", vec!["--gesture", "999"], "no gesture with id 999"),
+        ("f.sto", vec!["--gesture", &gesture], "inkine fuse"),
+        ("g.mot", vec!["--gesture", &gesture], "inkine fuse"),
+    ];
+    for (file, args, what) in &cases {
+        let path = out.join(file);
+        let path = path.to_str().unwrap();
+        let export = [&["export"][..], args, &["-o", path]].concat();
+        refused(&db, &export, &[what]);
+        assert!(names().is_empty(), "{export:?} left {:?}", names());
+    }
+    let png = out.join("h.png");
+    let plot = ["plot", "--gesture", &gesture, "--what", "forces", "-o"];
+    refused(&db, &[&plot[..], &[png.to_str().unwrap()]].concat(), &[]);
+    assert!(names().is_empty(), "plot left {:?}", names());
+
+    // a file already there stays as it was
+    for (file, _, _) in &cases {
+        std::fs::write(out.join(file), "kept").unwrap();
+    }
+    std::fs::write(&png, "kept").unwrap();
+    for (file, args, what) in &cases {
+        let path = out.join(file);
+        let export = [&["export"][..], args, &["-o", path.to_str().unwrap()]].concat();
+        refused(&db, &export, &[what]);
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "kept",
+            "{export:?}"
+        );
+    }
+    refused(&db, &[&plot[..], &[png.to_str().unwrap()]].concat(), &[]);
+    assert_eq!(std::fs::read_to_string(&png).unwrap(), "kept");
+    let mut expected: Vec<String> = cases.iter().map(|c| c.0.to_string()).collect();
+    expected.push("h.png".into());
+    expected.sort();
+    assert_eq!(names(), expected, "a temporary file was left behind");
+
+    // and a good export replaces it whole
+    let csv = out.join("a.csv");
+    ok(
+        &db,
+        &["export", "--gesture", &gesture, "-o", csv.to_str().unwrap()],
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("node,sample_index,"), "{text:.80}");
+    assert_eq!(names(), expected);
+}

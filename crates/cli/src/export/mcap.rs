@@ -29,7 +29,6 @@ use inkine_store::{CalibTable, Gesture, ImuRange, JointSeries, SegmentPoseSeries
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::Path;
 
 /// The z-up frame Foxglove displays by default.
@@ -365,59 +364,58 @@ pub fn write(
     // log-time order (stable: a channel's messages keep their order)
     c.messages.sort_by_key(|m| m.0);
 
-    let file = std::fs::File::create(path).with_context(|| path.display().to_string())?;
-    let mut w = mcap::Writer::with_options(
-        std::io::BufWriter::new(file),
-        mcap::WriteOptions::new().library(concat!("inkine ", env!("CARGO_PKG_VERSION"))),
-    )
-    .with_context(|| path.display().to_string())?;
-    let mut schema_ids = BTreeMap::new();
-    let mut channel_ids = Vec::with_capacity(c.channels.len());
-    let no_metadata = BTreeMap::new();
-    for (schema, topic) in &c.channels {
-        let id = match schema_ids.get(schema) {
-            Some(&id) => id,
-            None => {
-                let text = schemas::text(schema).with_context(|| format!("schema {schema}"))?;
-                let id = w.add_schema(schema, "jsonschema", text.as_bytes())?;
-                schema_ids.insert(*schema, id);
-                id
-            }
-        };
-        channel_ids.push(w.add_channel(id, topic, "json", &no_metadata)?);
-    }
-    let mut sequence = vec![0u32; channel_ids.len()];
-    for (ns, channel, data) in &c.messages {
-        sequence[*channel] += 1;
-        w.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: channel_ids[*channel],
-                sequence: sequence[*channel],
-                log_time: *ns,
-                publish_time: *ns,
-            },
-            data,
-        )?;
-    }
-    let metadata = BTreeMap::from([
-        ("gesture_id".to_string(), gesture.id.to_string()),
-        ("session_id".to_string(), gesture.session.to_string()),
-        ("gesture_number".to_string(), gesture.number.to_string()),
-        ("gesture_type".to_string(), gesture.gesture_type.to_string()),
-        (
-            "world_frame".to_string(),
-            "y up, x athlete's left, z forward".to_string(),
-        ),
-    ]);
-    w.write_metadata(&mcap::records::Metadata {
-        name: "inkine".to_string(),
-        metadata,
-    })?;
-    w.finish().with_context(|| path.display().to_string())?;
-    // flush here: a BufWriter dropped unflushed would hide a full disk
-    w.into_inner()
-        .flush()
+    crate::output::write_atomically(path, |file| {
+        let mut w = mcap::Writer::with_options(
+            file,
+            mcap::WriteOptions::new().library(concat!("inkine ", env!("CARGO_PKG_VERSION"))),
+        )
         .with_context(|| path.display().to_string())?;
+        let mut schema_ids = BTreeMap::new();
+        let mut channel_ids = Vec::with_capacity(c.channels.len());
+        let no_metadata = BTreeMap::new();
+        for (schema, topic) in &c.channels {
+            let id = match schema_ids.get(schema) {
+                Some(&id) => id,
+                None => {
+                    let text = schemas::text(schema).with_context(|| format!("schema {schema}"))?;
+                    let id = w.add_schema(schema, "jsonschema", text.as_bytes())?;
+                    schema_ids.insert(*schema, id);
+                    id
+                }
+            };
+            channel_ids.push(w.add_channel(id, topic, "json", &no_metadata)?);
+        }
+        let mut sequence = vec![0u32; channel_ids.len()];
+        for (ns, channel, data) in &c.messages {
+            sequence[*channel] += 1;
+            w.write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: channel_ids[*channel],
+                    sequence: sequence[*channel],
+                    log_time: *ns,
+                    publish_time: *ns,
+                },
+                data,
+            )?;
+        }
+        let metadata = BTreeMap::from([
+            ("gesture_id".to_string(), gesture.id.to_string()),
+            ("session_id".to_string(), gesture.session.to_string()),
+            ("gesture_number".to_string(), gesture.number.to_string()),
+            ("gesture_type".to_string(), gesture.gesture_type.to_string()),
+            (
+                "world_frame".to_string(),
+                "y up, x athlete's left, z forward".to_string(),
+            ),
+        ]);
+        w.write_metadata(&mcap::records::Metadata {
+            name: "inkine".to_string(),
+            metadata,
+        })?;
+        // the summary and footer; `write_atomically` flushes and syncs the file
+        w.finish().with_context(|| path.display().to_string())?;
+        Ok(())
+    })?;
     Ok(McapSummary {
         messages: c.messages.len() as u64,
         channels: c.channels.len(),

@@ -1,7 +1,8 @@
 //! `inkine export`: CSV of any table or of one gesture's samples; a fused
 //! gesture as MCAP for Foxglove (`mcap.rs`) or as OpenSim files
 //! (`opensim.rs`); and the segment poses `fuse` stores for them
-//! (`poses.rs`).
+//! (`poses.rs`). Every file is written through
+//! [`crate::output::write_atomically`]: a failed export leaves no file.
 
 pub mod mcap;
 pub mod opensim;
@@ -9,8 +10,9 @@ pub mod poses;
 pub mod schemas;
 
 use crate::args::{ExportArgs, ExportFormat};
+use crate::output::write_out;
 use crate::people::open;
-use anyhow::{Context, bail};
+use anyhow::bail;
 use inkine_store::{CalibTable, Gesture, GestureId, Hand, ImuRange, Store};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -130,16 +132,6 @@ fn format_of(a: &ExportArgs) -> ExportFormat {
     }
 }
 
-/// The output: `--out` (created) or standard output.
-fn writer(out: Option<&Path>) -> anyhow::Result<Box<dyn Write>> {
-    Ok(match out {
-        Some(p) => Box::new(std::io::BufWriter::new(
-            std::fs::File::create(p).with_context(|| p.display().to_string())?,
-        )),
-        None => Box::new(std::io::BufWriter::new(std::io::stdout().lock())),
-    })
-}
-
 /// `r` or `l`: the side of the thrower's arm, for OpenSim's names.
 fn side(store: &Store, gesture: &Gesture) -> anyhow::Result<char> {
     let session = store.session(gesture.session)?;
@@ -160,10 +152,8 @@ pub fn sto(store: &Store, gesture: &Gesture, out: Option<&Path>) -> anyhow::Resu
             gesture.id
         );
     }
-    let mut w = writer(out)?;
-    let n = opensim::write_sto(&poses, side(store, gesture)?, &mut w)?;
-    w.flush()?;
-    Ok(n)
+    let side = side(store, gesture)?;
+    write_out(out, |w| opensim::write_sto(&poses, side, w))
 }
 
 /// Writes a fused gesture's `.mot` to `out` (standard output if `None`);
@@ -177,10 +167,8 @@ pub fn mot(store: &Store, gesture: &Gesture, out: Option<&Path>) -> anyhow::Resu
         );
     }
     let name = format!("inkine gesture {} joint angles", gesture.id);
-    let mut w = writer(out)?;
-    let n = opensim::write_mot(&joints, side(store, gesture)?, &name, &mut w)?;
-    w.flush()?;
-    Ok(n)
+    let side = side(store, gesture)?;
+    write_out(out, |w| opensim::write_mot(&joints, side, &name, w))
 }
 
 /// Writes a gesture's MCAP file.
@@ -263,21 +251,21 @@ pub fn run(db: &std::path::Path, a: &ExportArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let mut out = writer(a.out.as_deref())?;
-    let rows = match (&a.table, a.gesture) {
-        (Some(t), None) => store.export_table_csv(t, &mut out)?,
-        (None, Some(g)) => {
-            let gesture = store.gesture(GestureId(g))?;
-            let nodes = match a.node {
-                Some(n) if gesture.nodes.contains(&n) => vec![n],
-                Some(n) => anyhow::bail!("gesture {g} has no samples of node {n}"),
-                None => gesture.nodes.clone(),
-            };
-            gesture_csv(&store, gesture.id, &nodes, &a.data, &mut out)?
-        }
-        _ => anyhow::bail!("give either --table NAME or --gesture ID"),
-    };
-    out.flush()?;
+    let rows = write_out(a.out.as_deref(), |out| {
+        Ok(match (&a.table, a.gesture) {
+            (Some(t), None) => store.export_table_csv(t, out)?,
+            (None, Some(g)) => {
+                let gesture = store.gesture(GestureId(g))?;
+                let nodes = match a.node {
+                    Some(n) if gesture.nodes.contains(&n) => vec![n],
+                    Some(n) => anyhow::bail!("gesture {g} has no samples of node {n}"),
+                    None => gesture.nodes.clone(),
+                };
+                gesture_csv(&store, gesture.id, &nodes, &a.data, out)?
+            }
+            _ => anyhow::bail!("give either --table NAME or --gesture ID"),
+        })
+    })?;
     if let Some(p) = &a.out {
         eprintln!("{}: {rows} rows", p.display());
     }

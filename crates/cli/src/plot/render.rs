@@ -5,12 +5,15 @@
 //! the binary (`fonts/`, registered once as "sans-serif"), never a system
 //! font: CI machines have none, and the figures must look the same
 //! everywhere. PNG is encoded with the `png` crate straight from plotters'
-//! RGB buffer (no `image` dependency).
+//! RGB buffer (no `image` dependency). The file is written atomically
+//! ([`write_atomically`]).
 
 use super::figure::{Figure, Panel};
+use crate::output::write_atomically;
 use anyhow::{Context, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use std::io::Write;
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -99,7 +102,10 @@ pub fn write(f: &Figure, path: &Path, (w, h): (u32, u32)) -> anyhow::Result<()> 
                 draw(f, &root)?;
                 root.present().map_err(|e| anyhow!("drawing: {e}"))?;
             }
-            std::fs::write(path, text).with_context(|| path.display().to_string())
+            write_atomically(path, |w| {
+                w.write_all(text.as_bytes())
+                    .with_context(|| path.display().to_string())
+            })
         }
         Format::Png => {
             let mut rgb = vec![0u8; w as usize * h as usize * 3];
@@ -108,17 +114,18 @@ pub fn write(f: &Figure, path: &Path, (w, h): (u32, u32)) -> anyhow::Result<()> 
                 draw(f, &root)?;
                 root.present().map_err(|e| anyhow!("drawing: {e}"))?;
             }
-            let file = std::fs::File::create(path).with_context(|| path.display().to_string())?;
-            let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
-            enc.set_color(png::ColorType::Rgb);
-            enc.set_depth(png::BitDepth::Eight);
-            let mut writer = enc
-                .write_header()
-                .with_context(|| path.display().to_string())?;
-            writer
-                .write_image_data(&rgb)
-                .with_context(|| path.display().to_string())?;
-            writer.finish().with_context(|| path.display().to_string())
+            write_atomically(path, |file| {
+                let mut enc = png::Encoder::new(file, w, h);
+                enc.set_color(png::ColorType::Rgb);
+                enc.set_depth(png::BitDepth::Eight);
+                let mut writer = enc
+                    .write_header()
+                    .with_context(|| path.display().to_string())?;
+                writer
+                    .write_image_data(&rgb)
+                    .with_context(|| path.display().to_string())?;
+                writer.finish().with_context(|| path.display().to_string())
+            })
         }
     }
 }
