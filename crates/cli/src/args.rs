@@ -635,6 +635,12 @@ pub struct ImportArgs {
     /// Longest gesture window after its marker, s.
     #[arg(long, default_value_t = 5.0)]
     pub max_len_s: f64,
+    /// Import every card, also those that are not a session's recording. Without
+    /// it a card in which no gesture frames (a bench-rig or alignment-pose
+    /// recording, or a session the base station did not mark) stops the import
+    /// before anything is written, naming each such card.
+    #[arg(long)]
+    pub all: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,

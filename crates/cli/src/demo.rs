@@ -182,6 +182,8 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             gesture_type: GestureType::Pitch,
             pre_roll_s: 0.5,
             max_len_s: 5.0,
+            // the session's own cards only: the demo has no others to refuse
+            all: false,
             json: false,
         },
     )?;

@@ -168,17 +168,25 @@ pub fn run(db: &std::path::Path, a: &ImportArgs) -> anyhow::Result<()> {
     let params = framing_params(a.pre_roll_s, a.max_len_s)?;
     let mut store = open(db)?;
     let bar = progress(0, "importing");
-    let results = import_files(
-        &mut store,
-        SessionId(a.session),
-        &a.files,
-        &params,
-        a.gesture_type,
-        &mut |done, total| {
-            bar.set_length(total);
-            bar.set_position(done);
-        },
-    )?;
+    // as `import_files`, with the cards checked between decoding and writing
+    let session = SessionId(a.session);
+    store.session(session)?;
+    let prepared = prepare_files(&a.files, &params)?;
+    if !a.all {
+        refuse_non_sessions(&prepared)?;
+    }
+    let results = store.alone(|store| {
+        commit_files(
+            store,
+            session,
+            &prepared,
+            a.gesture_type,
+            &mut |done, total| {
+                bar.set_length(total);
+                bar.set_position(done);
+            },
+        )
+    })?;
     bar.finish_and_clear();
     if a.json {
         return json(&results);
@@ -187,6 +195,25 @@ pub fn run(db: &std::path::Path, a: &ImportArgs) -> anyhow::Result<()> {
         print_result(r);
     }
     Ok(())
+}
+
+/// Refuses, naming each and why, the cards that are not a session's recording
+/// ([`inkine_store::not_session_recordings`]); `--all` skips this.
+pub(crate) fn refuse_non_sessions(prepared: &[PreparedLog]) -> anyhow::Result<()> {
+    let refused = inkine_store::not_session_recordings(prepared);
+    if refused.is_empty() {
+        return Ok(());
+    }
+    let each: Vec<String> = refused
+        .iter()
+        .map(|(file, class)| format!("{file} ({class})"))
+        .collect();
+    anyhow::bail!(
+        "{} of {} cards are not session recordings, nothing imported (--all imports them anyway): {}",
+        refused.len(),
+        prepared.len(),
+        each.join("; ")
+    )
 }
 
 /// One file's import, as the text output shows it.

@@ -107,10 +107,23 @@ pub fn process_session(
     mode: FusionModeArg,
     progress: &mut dyn FnMut(Stage, u64, u64),
 ) -> anyhow::Result<ProcessOutput> {
-    let session = store.session(session)?;
+    store.session(session)?;
     let prepared = prepare_files(files, params)?;
+    process_prepared(store, session, &prepared, gesture_type, mode, progress)
+}
+
+/// [`process_session`] of cards already decoded and framed ([`prepare_files`]).
+pub fn process_prepared(
+    store: &mut Store,
+    session: SessionId,
+    prepared: &[PreparedLog],
+    gesture_type: GestureType,
+    mode: FusionModeArg,
+    progress: &mut dyn FnMut(Stage, u64, u64),
+) -> anyhow::Result<ProcessOutput> {
+    let session = store.session(session)?;
     let mut reader = store.reader()?;
-    let work = plan(store, reader.is_some(), &session, &prepared)?;
+    let work = plan(store, reader.is_some(), &session, prepared)?;
     let reads = work
         .iter()
         .any(|w| w.nodes.iter().any(|(_, s)| matches!(s, Source::Stored(_))));
@@ -136,7 +149,7 @@ pub fn process_session(
     let job = |store: &mut Store| {
         std::thread::scope(|scope| {
             let (session, models, body, prepared, compute) =
-                (&session, &models, &body, &prepared, &compute);
+                (&session, &models, &body, prepared, &compute);
             scope.spawn(move || {
                 let mut work = work.into_iter();
                 loop {
@@ -336,11 +349,17 @@ pub fn run(db: &std::path::Path, a: &ProcessArgs) -> anyhow::Result<()> {
     let mut store = open(db)?;
     let bar = progress(0, "importing");
     let mut stage = Stage::Import;
-    let out = process_session(
+    // as `process_session`, with the cards checked between decoding and writing
+    let session = SessionId(i.session);
+    store.session(session)?;
+    let prepared = prepare_files(&i.files, &params)?;
+    if !i.all {
+        crate::import::refuse_non_sessions(&prepared)?;
+    }
+    let out = process_prepared(
         &mut store,
-        SessionId(i.session),
-        &i.files,
-        &params,
+        session,
+        &prepared,
         i.gesture_type,
         a.mode,
         &mut |s, done, total| {

@@ -111,3 +111,78 @@ fn calibrate_without_a_model_says_which_node() {
     assert!(e.contains("not a node calibration"), "{e}");
     assert_eq!(counts(&db), before);
 }
+
+#[test]
+fn import_refuses_rig_and_alignment_cards_unless_all() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("sim.db");
+    let cards = dir.path().join("cards");
+    ok(&db, &["init"]);
+    let out = sim_one_pitch(&db, &cards, &[]);
+    ok(&db, &player_add("Sim", "Pitcher", "1.85", "90", &[]));
+    for n in 1..=5 {
+        ok(&db, &["node", "add", &n.to_string()]);
+    }
+    let session = ok(&db, &session_add("1", "2026-12-14", "sim", &SIM_NODES));
+    let session = session.trim();
+    // everything `sim` wrote, as `inkine import cards/node*.img` gives it
+    let mut every: Vec<String> = std::fs::read_dir(&cards)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "img"))
+        .map(|p| p.to_str().unwrap().to_string())
+        .collect();
+    every.sort();
+    let sessions = card_files(&out);
+    let others: Vec<&String> = every.iter().filter(|f| !sessions.contains(f)).collect();
+    assert_eq!(
+        others.len(),
+        5 * 4,
+        "three rig runs and one alignment pose a node"
+    );
+    let name = |f: &str| {
+        std::path::Path::new(f)
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned()
+    };
+
+    // without --all: refused before anything is written, each card named with why
+    for command in ["import", "process"] {
+        let mut args = vec![command, "--session", session];
+        args.extend(every.iter().map(String::as_str));
+        let e = refused(
+            &db,
+            &args,
+            &["20 of 25 cards are not session recordings", "--all"],
+        );
+        for f in &others {
+            let why = if f.contains("-rig-") {
+                "a bench-rig recording"
+            } else {
+                "an alignment-pose recording"
+            };
+            assert!(e.contains(&format!("{} ({why}", name(f))), "{e} lacks {f}");
+        }
+        for f in &sessions {
+            assert!(!e.contains(&name(f)), "{e} names the session card {f}");
+        }
+        assert!(e.contains("no gesture marked in"), "{e}");
+    }
+    assert_eq!(count(&db, "IMPORTED_FILE"), 0);
+
+    // the session's own cards import
+    let mut args = vec!["import", "--session", session];
+    args.extend(sessions.iter().map(String::as_str));
+    ok(&db, &args);
+    assert_eq!(count(&db, "IMPORTED_FILE"), 5);
+    assert_eq!(count(&db, "PLAYER_GESTURES"), 1);
+
+    // --all takes the rest too, with no gestures
+    let mut args = vec!["import", "--session", session, "--all"];
+    args.extend(every.iter().map(String::as_str));
+    let said = ok(&db, &args);
+    assert_eq!(count(&db, "IMPORTED_FILE"), 25, "{said}");
+    assert_eq!(count(&db, "PLAYER_GESTURES"), 1);
+}

@@ -4,7 +4,8 @@
 //! - [`schema`]: the thesis' tables (chapter 3.2, Fig. A.5) in SI units and
 //!   the migrations between schema versions;
 //! - [`import`]: turning one SD log image into framed gestures, in one
-//!   transaction per file, idempotent by the file's SHA-256;
+//!   transaction per file, idempotent by the file's SHA-256; [`card`]: whether
+//!   a decoded card is a session's recording at all (not a rig or alignment one);
 //! - the typed query API ([`Store`]'s methods and the row types in
 //!   [`model`]): callers never write SQL.
 //!
@@ -14,6 +15,7 @@
 
 mod bulk;
 pub mod calibrated;
+pub mod card;
 mod checkpoint;
 pub mod error;
 pub mod framing;
@@ -30,6 +32,7 @@ mod sessions;
 mod test_support;
 
 pub use calibrated::{CalibSample, CalibTable};
+pub use card::{CardClass, CardKind, classify, not_session_recordings};
 pub use error::{Result, StoreError};
 pub use framing::FramingParams;
 pub use import::{ImportOutcome, ImportSummary, PreparedLog, prepare_log, prepare_log_bytes};
