@@ -24,10 +24,7 @@ use inkine_cli::args::{FusionModeArg, SimArgs};
 use inkine_cli::{simulate, stats};
 use inkine_pipeline::{InputChoice, calibrate, fuse, import, process};
 use inkine_sim::scenario::Scenario;
-use inkine_store::{
-    FramingParams, GestureType, Hand, NewPlayer, NewSession, NodePlacement, PlayerType, SessionId,
-    Store,
-};
+use inkine_store::{Hand, NewPlayer, NewSession, NodePlacement, PlayerType, SessionId, Store};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -206,8 +203,7 @@ fn run_import(day: &Day, store: &mut Store) -> u64 {
         store,
         day.session,
         &day.cards,
-        &FramingParams::default(),
-        GestureType::Pitch,
+        &inkine_pipeline::ImportSettings::default(),
         &mut |_, _| {},
     )
     .expect("import");
@@ -246,8 +242,7 @@ fn run_process(day: &Day, store: &mut Store) -> usize {
         store,
         day.session,
         &day.cards,
-        &FramingParams::default(),
-        GestureType::Pitch,
+        &inkine_pipeline::ImportSettings::default(),
         FusionModeArg::Direct.into(),
         InputChoice::Recorded,
         &mut |_, _, _| {},

@@ -5,6 +5,14 @@ use clap::{Args, Parser, Subcommand};
 use inkine_store::{GestureType, Hand, NodeFace, PlayerType};
 use std::path::PathBuf;
 
+/// A date argument, refused at parsing unless it is an ISO 8601 calendar date: the
+/// store's own check ([`inkine_store::check_iso_date`]), said before anything opens.
+fn iso_date(text: &str) -> Result<String, String> {
+    inkine_store::check_iso_date("date", text)
+        .map(|()| text.to_string())
+        .map_err(|e| e.to_string())
+}
+
 /// inkine: joint angles, forces and torques from wearable IMU nodes.
 ///
 /// A day's work: `init` a database, add the `player`, the `node`s and a
@@ -345,7 +353,7 @@ pub struct PlayerAdd {
     #[arg(long = "type", default_value = "pitcher")]
     pub player_type: PlayerType,
     /// Date of birth, YYYY-MM-DD.
-    #[arg(long)]
+    #[arg(long, value_parser = iso_date)]
     pub born: Option<String>,
     /// Age in years.
     #[arg(long)]
@@ -435,7 +443,7 @@ pub struct SessionAdd {
     #[arg(long)]
     pub player: i64,
     /// Session date, YYYY-MM-DD.
-    #[arg(long)]
+    #[arg(long, value_parser = iso_date)]
     pub date: String,
     /// A name to find the session by.
     #[arg(long)]
@@ -656,6 +664,12 @@ pub struct ImportArgs {
     /// Longest gesture window after its marker, s.
     #[arg(long, default_value_t = 5.0)]
     pub max_len_s: f64,
+    /// Import every card, also those that are not a session's recording. Without
+    /// it a card in which no gesture frames (a bench-rig or alignment-pose
+    /// recording, or a session the base station did not mark) stops the import
+    /// before anything is written, naming each such card.
+    #[arg(long)]
+    pub all: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,

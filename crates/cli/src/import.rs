@@ -4,23 +4,31 @@
 use crate::args::ImportArgs;
 use crate::output::{json, progress};
 use crate::people::open;
-use inkine_pipeline::{FileResult, framing_params, import_files};
+use inkine_pipeline::{FileResult, ImportSettings, framing_params, import_files};
 use inkine_store::SessionId;
 
 /// Damaged regions listed per file before the rest are only counted.
 const MAX_DAMAGE_LINES: usize = 5;
 
+/// The import settings the arguments ask for, checked.
+pub fn settings(a: &ImportArgs) -> anyhow::Result<ImportSettings> {
+    Ok(ImportSettings {
+        framing: framing_params(a.pre_roll_s, a.max_len_s)?,
+        gesture_type: a.gesture_type,
+        all_cards: a.all,
+    })
+}
+
 /// `inkine import --session ID FILES...`
 pub fn run(db: &std::path::Path, a: &ImportArgs) -> anyhow::Result<()> {
-    let params = framing_params(a.pre_roll_s, a.max_len_s)?;
+    let settings = settings(a)?;
     let mut store = open(db)?;
     let bar = progress(0, "importing");
     let results = import_files(
         &mut store,
         SessionId(a.session),
         &a.files,
-        &params,
-        a.gesture_type,
+        &settings,
         &mut |done, total| {
             bar.set_length(total);
             bar.set_position(done);

@@ -5,13 +5,13 @@
 use crate::args::ProcessArgs;
 use crate::output::{json, progress};
 use crate::people::open;
-use inkine_pipeline::{FusionMode, Stage, framing_params, process_session};
+use inkine_pipeline::{FusionMode, Stage, process_session};
 use inkine_store::SessionId;
 
 /// `inkine process --session ID FILES...`
 pub fn run(db: &std::path::Path, a: &ProcessArgs) -> anyhow::Result<()> {
     let i = &a.import;
-    let params = framing_params(i.pre_roll_s, i.max_len_s)?;
+    let settings = crate::import::settings(i)?;
     let mut store = open(db)?;
     let bar = progress(0, "importing");
     let mut stage = Stage::Import;
@@ -19,8 +19,7 @@ pub fn run(db: &std::path::Path, a: &ProcessArgs) -> anyhow::Result<()> {
         &mut store,
         SessionId(i.session),
         &i.files,
-        &params,
-        i.gesture_type,
+        &settings,
         FusionMode::from(a.mode),
         crate::provenance::choice(a.latest_calibration),
         &mut |s, done, total| {

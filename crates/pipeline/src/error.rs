@@ -24,6 +24,18 @@ pub enum PipelineError {
         /// Its size.
         bytes: u64,
     },
+    /// Cards that are not session recordings, refused.
+    #[error(
+        "{} of {total} cards are not session recordings, nothing imported (--all imports them anyway): {}",
+        refused.len(),
+        refused.join("; ")
+    )]
+    NotSessionCards {
+        /// Cards given.
+        total: usize,
+        /// Each refused card and why.
+        refused: Vec<String>,
+    },
     /// Framing parameters out of range.
     #[error("the pre-roll must be ≥ 0 s and the maximum gesture length > 0 s")]
     Framing,

@@ -299,8 +299,14 @@ pub fn fuse_one(p: &Prepared, mode: FusionMode) -> Result<Fused> {
         }
     };
     let angles = angle_series(&p.skeleton, &out, p.handedness);
-    let metrics = pitch_metrics(&p.skeleton, &out, &angles, p.input.release_sample)
-        .ok_or(PipelineError::TooFewForStats)?;
+    let metrics = pitch_metrics(
+        &p.skeleton,
+        &out,
+        &angles,
+        p.handedness,
+        p.input.release_sample,
+    )
+    .ok_or(PipelineError::TooFewForStats)?;
     let n = out.len().min(angles.len());
     let joints = out
         .joints
@@ -338,6 +344,7 @@ pub fn fuse_one(p: &Prepared, mode: FusionMode) -> Result<Fused> {
         &p.skeleton,
         &out,
         &angles,
+        p.handedness,
         Some(metrics.ball_release_index),
         LAB_LOW_PASS_HZ,
     );

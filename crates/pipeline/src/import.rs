@@ -63,25 +63,68 @@ fn damage(log: &PreparedLog) -> Vec<String> {
         .collect()
 }
 
+/// How a session's cards are imported.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImportSettings {
+    /// The gesture window around each marker.
+    pub framing: FramingParams,
+    /// What the framed gestures are.
+    pub gesture_type: GestureType,
+    /// Import cards that are not session recordings too (bench-rig and
+    /// alignment-pose cards, cards with no gesture); without it they are
+    /// refused before anything is written.
+    pub all_cards: bool,
+}
+
+impl Default for ImportSettings {
+    fn default() -> Self {
+        Self {
+            framing: FramingParams::default(),
+            gesture_type: GestureType::Pitch,
+            all_cards: false,
+        }
+    }
+}
+
+/// Refuses, naming each and why, the cards that are not a session's
+/// recording ([`inkine_store::not_session_recordings`]), unless `all`.
+pub fn check_cards(prepared: &[PreparedLog], all: bool) -> Result<()> {
+    if all {
+        return Ok(());
+    }
+    let refused: Vec<String> = inkine_store::not_session_recordings(prepared)
+        .iter()
+        .map(|(file, class)| format!("{file} ({class})"))
+        .collect();
+    if refused.is_empty() {
+        return Ok(());
+    }
+    Err(PipelineError::NotSessionCards {
+        total: prepared.len(),
+        refused,
+    })
+}
+
 /// Imports `files` into `session`: every file is decoded and framed on
-/// every core first (a file that cannot be read, or holds no valid block,
-/// stops the import before anything is written), then each is written in
-/// its own transaction, through the rollback journal when no other
-/// connection has the file open ([`Store::alone`]). `progress` is told the
-/// sample rows written so far out of the total.
+/// every core first (a file that cannot be read, holds no valid block or,
+/// unless `settings.all_cards`, is not a session recording stops the import
+/// before anything is written), then each is written in its own
+/// transaction, through the rollback journal when no other connection has
+/// the file open ([`Store::alone`]). `progress` is told the sample rows
+/// written so far out of the total.
 pub fn import_files(
     store: &mut Store,
     session: SessionId,
     files: &[PathBuf],
-    params: &FramingParams,
-    gesture_type: GestureType,
+    settings: &ImportSettings,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Vec<FileResult>> {
     store.session(session)?;
-    let prepared = prepare_files(files, params)?;
+    let prepared = prepare_files(files, &settings.framing)?;
+    check_cards(&prepared, settings.all_cards)?;
     // the cards come from memory and nothing is read back but their
     // session's gestures, on this connection: each page is written once
-    store.alone(|store| commit_files(store, session, &prepared, gesture_type, progress))
+    store.alone(|store| commit_files(store, session, &prepared, settings.gesture_type, progress))
 }
 
 /// Decodes and frames every file, on every core; fails if any file cannot

@@ -33,7 +33,10 @@ pub use calibrate::{CalibrateOutput, NodeResult, calibrate_session, store_model}
 pub use cards::{AlignedStream, DecodedSession, SessionError, aligned_streams, decode_cards};
 pub use error::{PipelineError, Result, chain};
 pub use fuse::{FuseOutput, FusedGesture, FusionMode, Skipped, fuse_gestures};
-pub use import::{FileResult, commit_files, framing_params, import_files, prepare_files};
+pub use import::{
+    FileResult, ImportSettings, check_cards, commit_files, framing_params, import_files,
+    prepare_files,
+};
 pub use inputs::{InputChange, InputChoice};
 pub use memory::{
     Athlete, FusedGesture as MemoryGesture, MemoryError, PipelineSettings, SessionFusion,

@@ -15,14 +15,12 @@ use crate::body::chain_nodes;
 use crate::calibrate::{Calibrated, NodeResult, write_round};
 use crate::error::{PipelineError, Result};
 use crate::fuse::{self, FuseOutput, FusedGesture, FusionMode, SessionBody, SessionRun, Skipped};
-use crate::import::{FileResult, commit_files, prepare_files};
+use crate::import::{FileResult, ImportSettings, check_cards, commit_files, prepare_files};
 use crate::inputs::{InputChange, InputChoice};
 use crate::raw::{CalibratedRows, RawNode, TimedStream};
 use inkine_fusion::skeleton::{Handedness, Skeleton};
 use inkine_store::import::NodeSamples;
-use inkine_store::{
-    FramingParams, Gesture, GestureId, GestureType, PreparedLog, RunId, Session, SessionId, Store,
-};
+use inkine_store::{Gesture, GestureId, PreparedLog, RunId, Session, SessionId, Store};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -98,14 +96,15 @@ pub fn process_session(
     store: &mut Store,
     session: SessionId,
     files: &[PathBuf],
-    params: &FramingParams,
-    gesture_type: GestureType,
+    settings: &ImportSettings,
     mode: FusionMode,
     choice: InputChoice,
     progress: &mut dyn FnMut(Stage, u64, u64),
 ) -> Result<ProcessOutput> {
     let session = store.session(session)?;
-    let prepared = prepare_files(files, params)?;
+    let prepared = prepare_files(files, &settings.framing)?;
+    check_cards(&prepared, settings.all_cards)?;
+    let gesture_type = settings.gesture_type;
     let mut reader = store.reader()?;
     let work = plan(store, reader.is_some(), &session, &prepared)?;
     let reads = work
