@@ -69,6 +69,7 @@ pub enum Command {
     /// (nodeN-calibration.json, for `node calibrate --model`); the scenario
     /// as JSON; and the exact ground truth of every gesture at
     /// 1 kHz as CSV (segment orientations, joint angles, forces, moments).
+    #[cfg(feature = "sim")]
     Sim(SimArgs),
     /// Calibrate a session's gestures: raw counts to SI units.
     ///
@@ -146,6 +147,7 @@ pub enum Command {
     /// alignment, import, calibrate, fuse; prints the per-pitch joint-load summary and writes
     /// each pitch's joint loads as CSV (`pitch-N-joints.csv`) and the first
     /// pitch's figures (`pitch-N-forces.png`, `-torques.png`, `-hand-calib.png`).
+    #[cfg(feature = "sim")]
     Demo(DemoArgs),
     /// Figures of a gesture like the thesis' (PNG or SVG, by the file's extension).
     ///
@@ -161,6 +163,7 @@ pub enum Command {
     /// scenario beside it, or `--scenario`) and prints RMS and peak errors
     /// per joint of the fused gesture and of the 100 and 400 Hz optical
     /// baselines.
+    #[cfg(feature = "sim")]
     Eval(EvalArgs),
 }
 

@@ -4,6 +4,10 @@
 //! and an exit code, so each module compiles once, for the binary, the
 //! end-to-end tests and the benches alike.
 //!
+//! `sim`, `demo` and `eval` (the simulator and its truth) are the `sim`
+//! feature's, on by default; the production binary builds without it
+//! (`--no-default-features`) and links no simulator.
+//!
 //! The pipeline commands parse, call the session pipeline
 //! ([`inkine_pipeline`]: `import_files`, `calibrate_session`,
 //! `fuse_gestures`, `process_session`) and print; the day-scale benchmark
@@ -11,7 +15,9 @@
 
 pub mod args;
 pub mod calibrate;
+#[cfg(feature = "sim")]
 mod demo;
+#[cfg(feature = "sim")]
 pub mod eval;
 pub mod export;
 pub mod fuse;
@@ -23,6 +29,7 @@ pub mod people;
 pub mod plot;
 pub mod process;
 pub mod provenance;
+#[cfg(feature = "sim")]
 pub mod simulate;
 pub mod stats;
 
@@ -38,6 +45,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Node(c) => people::node(&db, c),
         Command::Log(args::LogCommand::Inspect(a)) => inspect::run(&a),
         Command::Import(a) => import::run(&db, &a),
+        #[cfg(feature = "sim")]
         Command::Sim(a) => simulate::run(&a),
         Command::Calibrate(a) => calibrate::run(&db, &a),
         Command::Orient(a) => orient::run(&a),
@@ -45,8 +53,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Process(a) => process::run(&db, &a),
         Command::Fuse(a) => fuse::run(&db, &a),
         Command::Stats(a) => stats::run(&db, &a),
+        #[cfg(feature = "sim")]
         Command::Demo(a) => demo::run(&a),
         Command::Plot(a) => plot::run(&db, &a),
+        #[cfg(feature = "sim")]
         Command::Eval(a) => eval::run(&db, &a),
     }
 }

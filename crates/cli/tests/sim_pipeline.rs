@@ -35,7 +35,11 @@ fn simulated_cards_import_and_calibrate_to_gravity_at_rest() {
     args.extend(images.iter().map(String::as_str));
     ok(&db, &args);
     let calibrated = json(&db, &["calibrate", "--session", session, "--json"]);
-    assert_eq!(calibrated.as_array().unwrap().len(), 5);
+    assert_eq!(calibrated["nodes"].as_array().unwrap().len(), 5);
+    assert!(
+        calibrated["run"].as_i64().is_some(),
+        "the run that calibrated: {calibrated}"
+    );
 
     let store = Store::open(&db).unwrap();
     let gestures = store.gestures(SessionId(session.parse().unwrap())).unwrap();

@@ -413,6 +413,59 @@ mod tests {
     }
 
     #[test]
+    fn v8_results_migrate_as_of_unknown_provenance_and_calibrations_become_versions() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v8.db");
+        {
+            let store = Store::setup(Connection::open(&path).unwrap(), 8).unwrap();
+            one_gesture(&store);
+            store
+                .conn
+                .execute_batch(
+                    "UPDATE NODE_DATA SET CALIB_MODEL_JSON = '{\"node\": 3}',
+                        CALIBRATED_AT = '2026-12-01T10:00:00Z' WHERE NODE_ID = 3;",
+                )
+                .unwrap();
+            let p = |value| physics::Peak { value, index: 1 };
+            let stats = physics::PitchStats {
+                mode: "direct".into(),
+                samples: 10,
+                max_external_rotation_rad: p(2.9),
+                peak_ir_velocity_rad_s: p(120.0),
+                peak_elbow_varus_n_m: p(99.5),
+                peak_shoulder_ir_n_m: p(90.0),
+                peak_distraction_n: p(900.0),
+                release_index: 5,
+                release_base_s: 0.5,
+                low_passed: None,
+            };
+            let mut store = store;
+            store
+                .replace_physics(GestureId(9), &[], &stats, &[])
+                .unwrap();
+        }
+        let store = Store::open(&path).unwrap();
+        // the result is kept, and says that what made it is unknown
+        let stats = store.pitch_stats(SessionId(1)).unwrap();
+        assert_eq!(stats.len(), 1);
+        assert_eq!(stats[0].stats.peak_elbow_varus_n_m.value, 99.5);
+        let run = store.gesture_run(GestureId(9)).unwrap().expect("a run");
+        let run = store.run(run).unwrap();
+        assert!(!run.known);
+        assert!(run.run.inputs.is_empty());
+        assert_eq!(run.run.mode.as_deref(), Some("direct"));
+        // the node's calibration is its first version, dated, of unknown source
+        let v = store.latest_calibration(3).unwrap().expect("a version");
+        let version = store.calibration_version(v).unwrap();
+        assert_eq!(version.created_at, "2026-12-01T10:00:00Z");
+        assert!(version.source.how.starts_with("unknown"));
+        let model: serde_json::Value = store.calibration_model(v).unwrap();
+        assert_eq!(model["node"], 3);
+        // and no session claims inputs it never recorded
+        assert!(store.session_inputs(SessionId(1)).unwrap().is_empty());
+    }
+
+    #[test]
     fn raw_samples_migrate_to_their_import_keyed_layout() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("v7.db");
