@@ -11,7 +11,7 @@
 
 use inkine::calib::CalibrationSet;
 use inkine::fusion::angles::{angle_series, wrap_pi};
-use inkine::fusion::frames::world::isb_from_segment;
+use inkine::fusion::frames::world::{isb_from_segment, segment_to_node};
 use inkine::fusion::skeleton::{
     Anthropometrics, BodyTable, Handedness, HeldMass, SessionPlacement, Skeleton,
 };
@@ -91,7 +91,7 @@ fn cards_to_joint_loads_through_beacon_alignment() {
         let segment_from_node = UnitQuaternion::from_rotation_matrix(
             &Rotation3::from_matrix_unchecked(*n.placement.node_to_segment.matrix()),
         );
-        seg.node.segment_to_node = segment_from_node.inverse() * isb_from_segment();
+        seg.node.segment_to_node = segment_to_node(segment_from_node.inverse());
         // where the operator measured the node on its segment (the thesis'
         // SESSION_DATA distances hold only the distance along the bone)
         seg.node.position_m = isb.transpose() * n.placement.position_m;

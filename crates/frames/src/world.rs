@@ -57,6 +57,15 @@ pub fn isb_from_segment() -> UnitQuaternion<f64> {
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m))
 }
 
+/// A node's measured mounting as the skeleton's `segment_to_node` (segment
+/// frame to node frame): the nodes' axes as worn are the segment's ISB axes
+/// (X anterior, Y proximal, Z right), then the node's mounting `isb_to_node`
+/// (the inverse of the alignment's `segment_from_node`, which is measured in
+/// ISB axes). The one place this frame change is composed.
+pub fn segment_to_node(isb_to_node: UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    isb_to_node * isb_from_segment()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

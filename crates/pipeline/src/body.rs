@@ -2,21 +2,13 @@
 //! the stored body (measured lengths, else the default pitcher's scaled by
 //! height), the session's node sites, the chain order of segments and their
 //! nodes, and the one frame change from a node's measured mounting to the
-//! skeleton's segment axes.
+//! skeleton's segment axes (`inkine_frames::world::segment_to_node`).
 
 use crate::error::{PipelineError, Result};
-use inkine_fusion::frames::Orientation;
 use inkine_fusion::skeleton::{Anthropometrics, BodyTable, Handedness, SegmentKind, Skeleton};
 use inkine_store::{NodeFace, NodePlacement, Store};
 
-/// A node's mounting as the skeleton's `segment_to_node`: the nodes' axes as
-/// worn are the segment's ISB axes (X anterior, Y proximal, Z right), then
-/// the node's measured mounting (`isb_to_node`, the inverse of the
-/// alignment's `segment_from_node`). The one place this frame change is
-/// composed.
-pub fn segment_to_node(isb_to_node: Orientation) -> Orientation {
-    isb_to_node * inkine_fusion::frames::world::isb_from_segment()
-}
+pub use inkine_fusion::frames::world::segment_to_node;
 
 /// The skeleton segments in chain order, with the store's name for each.
 pub const CHAIN: [(SegmentKind, inkine_store::Segment); 5] = [
