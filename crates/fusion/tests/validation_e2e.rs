@@ -14,7 +14,8 @@ mod sim_support;
 use inkine_calib::{NodeCalibration, NodeStream as CalibStream};
 use inkine_fusion::angles::{angle_series, wrap_pi};
 use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
-use inkine_fusion::kinetics::{FusionOutput, GestureInput, NodeStream};
+use inkine_fusion::kinetics::grid::on_grid;
+use inkine_fusion::kinetics::{FusionOutput, GestureInput};
 use inkine_fusion::orientation::{Settings, smooth_stream};
 use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
 use inkine_fusion::skeleton::Skeleton;
@@ -68,22 +69,11 @@ fn full_model_pitch(session: &Session) -> Case {
             (find(t0 + n as f64 * DT + SMOOTH_MARGIN_S) + 2).min(times.len()),
         );
         let q = smooth_stream(&Settings::default(), &stream, lo..hi);
-        let mut ns = NodeStream::default();
-        for (k, &t) in grid.iter().enumerate() {
-            let i = find(t).clamp(lo, hi - 2);
-            let u = ((t - times[i]) / (times[i + 1] - times[i])).clamp(0.0, 1.0);
-            let (a, b) = (&stream.samples[i], &stream.samples[i + 1]);
-            ns.specific_force_node_m_s2
-                .push(a.specific_force_m_s2.lerp(&b.specific_force_m_s2, u));
-            ns.omega_node_rad_s
-                .push(a.angular_rate_rad_s.lerp(&b.angular_rate_rad_s, u));
-            ns.orientation.push(q[i - lo].slerp(&q[i + 1 - lo], u));
-            if seg == Segment::Thorax
-                && (a.magnetic_field_node_ut.is_some() || a.compass_orientation.is_some())
-            {
-                corrections.push(k);
-            }
+        let on = on_grid(&times, &stream.samples, &q, lo, &grid);
+        if seg == Segment::Thorax {
+            corrections = on.corrections;
         }
+        let ns = on.stream;
         nodes.push(ns);
     }
     corrections.dedup();

@@ -4,7 +4,7 @@
 //!
 //! Each node stamps samples with its own drifting 1 ms counter. The beacons it
 //! logged ([`inkine_protocol::Meta::BeaconSync`]) give the map to base-station
-//! time ([`inkine_protocol::Aligner`]); [`crate::grid::on_grid`] then
+//! time ([`inkine_protocol::Aligner`]); [`inkine_fusion::kinetics::grid::on_grid`] then
 //! resamples a node onto any grid of base-station instants.
 
 use inkine_calib::{CalibrationSet, NodeStream, StreamError, StreamSettings, assemble_all};

@@ -1,7 +1,7 @@
 //! Fusion of a session's gestures: every gesture with samples on all five
 //! nodes of the chain, its nodes' streams rebuilt from the stored raw
 //! samples through the session's calibrations ([`crate::inputs`]), put on
-//! one 1 kHz base-station grid ([`crate::grid`]), smoothed, fused, and its
+//! one 1 kHz base-station grid ([`inkine_fusion::kinetics::grid`]), smoothed, fused, and its
 //! results, statistics and plausibility flags stored under the run that
 //! made them. Reading and writing the database overlaps the computation,
 //! which runs on every core.
@@ -215,14 +215,18 @@ pub fn prepare_streams(
         streams.push((stream, times));
         nodes.push(node);
     }
-    let grid = crate::grid::common_grid(streams.iter().map(|(_, t)| t.as_slice()), DT_S, 0.2)
-        .map_err(|overlap_s| PipelineError::NoOverlap { overlap_s })?;
+    let grid = inkine_fusion::kinetics::grid::common_grid(
+        streams.iter().map(|(_, t)| t.as_slice()),
+        DT_S,
+        0.2,
+    )
+    .map_err(|overlap_s| PipelineError::NoOverlap { overlap_s })?;
     let settings = Settings::default();
     let mut input_nodes = Vec::with_capacity(streams.len());
     let mut corrections = Vec::new();
     for (stream, times) in &streams {
         let q = smooth_stream(&settings, stream, 0..stream.samples.len());
-        let on = crate::grid::on_grid(times, &stream.samples, &q, 0, &grid);
+        let on = inkine_fusion::kinetics::grid::on_grid(times, &stream.samples, &q, 0, &grid);
         input_nodes.push(on.stream);
         corrections.extend(on.corrections);
     }

@@ -19,7 +19,6 @@ pub mod calibrate;
 pub mod cards;
 mod error;
 pub mod fuse;
-pub mod grid;
 pub mod import;
 pub mod inputs;
 pub mod memory;

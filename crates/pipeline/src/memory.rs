@@ -172,7 +172,9 @@ pub fn fuse_session(
 
     let gridded: Vec<_> = streams
         .iter()
-        .map(|s| crate::grid::signals_on_grid(&s.base_ms, &s.stream.samples, &grid))
+        .map(|s| {
+            inkine_fusion::kinetics::grid::signals_on_grid(&s.base_ms, &s.stream.samples, &grid)
+        })
         .collect();
     let signals: Vec<NodeSignals<'_>> = gridded
         .iter()
@@ -223,7 +225,13 @@ fn fuse_gesture(
         let first = s.index_at(from_ms);
         let last = (s.index_at(to_ms) + 2).min(s.base_ms.len());
         let q = smooth_stream(&settings.orientation, &s.stream, first..last);
-        let on = crate::grid::on_grid(&s.base_ms, &s.stream.samples, &q, first, &base_ms);
+        let on = inkine_fusion::kinetics::grid::on_grid(
+            &s.base_ms,
+            &s.stream.samples,
+            &q,
+            first,
+            &base_ms,
+        );
         input.nodes.push(on.stream);
     }
     let error = |source| MemoryError::Input {

@@ -19,6 +19,8 @@ macro_rules! id_type {
     };
 }
 
+pub(crate) use id_type;
+
 id_type!(
     /// `PLAYER_INFO.PLAYER_SEQ_ID`.
     PlayerId

@@ -14,30 +14,15 @@ use crate::model::{GestureId, SessionId};
 use rusqlite::{OptionalExtension, params};
 use serde::{Deserialize, Serialize};
 
-macro_rules! version_id {
-    ($(#[$doc:meta])* $name:ident) => {
-        $(#[$doc])*
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-        #[serde(transparent)]
-        pub struct $name(pub i64);
-
-        impl std::fmt::Display for $name {
-            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                self.0.fmt(f)
-            }
-        }
-    };
-}
-
-version_id!(
+crate::model::id_type!(
     /// `CALIBRATION_VERSION.CALIBRATION_ID`.
     CalibrationId
 );
-version_id!(
+crate::model::id_type!(
     /// `MOUNTING_VERSION.MOUNTING_ID`.
     MountingId
 );
-version_id!(
+crate::model::id_type!(
     /// `RUN.RUN_ID`.
     RunId
 );

@@ -5,6 +5,7 @@
 
 pub mod calibrated;
 pub mod direct;
+pub mod grid;
 pub mod held;
 pub mod input;
 pub mod newton_euler;

@@ -1,12 +1,13 @@
 //! The one resampler: a node's calibrated samples, stamped with base-station
-//! time, onto the fusion's common grid. Force and rate are interpolated
-//! linearly, orientation spherically; a grid instant outside the samples
-//! takes the nearest one. Every path to fusion (the store's and the
-//! in-memory one) goes through here.
+//! (or any common) time, onto the fusion's common grid. Force and rate are
+//! interpolated linearly, orientation spherically; a grid instant outside the
+//! samples takes the nearest one. Every path to fusion (the session
+//! pipeline's, with or without the store, and the end-to-end tests) goes
+//! through here.
 
+use super::NodeStream as FusionStream;
 use inkine_calib::StreamSample;
 use inkine_frames::Orientation;
-use inkine_fusion::kinetics::NodeStream as FusionStream;
 use nalgebra::Vector3;
 
 /// The common grid of `streams` (each the base-station times of a node's
