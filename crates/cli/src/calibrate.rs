@@ -42,7 +42,7 @@ pub fn node(db: &std::path::Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
     if a.json {
         return json(&cal);
     }
-    println!("node {}: calibration stored (version {id})", cal.node);
+    say!("node {}: calibration stored (version {id})", cal.node);
     Ok(())
 }
 
@@ -66,7 +66,7 @@ pub fn run(db: &std::path::Path, a: &CalibrateArgs) -> anyhow::Result<()> {
     if a.json {
         return json(&out);
     }
-    println!(
+    say!(
         "session {}: {} gestures calibrated (run {})",
         session,
         gestures.len(),
@@ -80,8 +80,12 @@ pub fn run(db: &std::path::Path, a: &CalibrateArgs) -> anyhow::Result<()> {
 
 /// One node's calibration, as the text output shows it.
 pub(crate) fn print_node_result(r: &NodeResult) {
-    println!(
+    say!(
         "  node {}: {} gestures, {} samples at 1 kHz ({} with a saturated axis), {} low-range samples",
-        r.node, r.gestures, r.stream_samples, r.saturated_samples, r.low_samples
+        r.node,
+        r.gestures,
+        r.stream_samples,
+        r.saturated_samples,
+        r.low_samples
     );
 }

@@ -12,6 +12,23 @@ use inkine_store::{GestureType, Hand, PlayerType, Store};
 use std::io::Write;
 use std::path::Path;
 
+/// The file beside the demo's database that says the demo made it, so a
+/// later demo may replace it.
+const DEMO_MARKER: &str = ".inkine-demo";
+
+/// Refuses an `--out` folder holding an `inkine.db` that no demo made: the
+/// demo replaces its own database each run, never a user's.
+fn refuse_a_users_database(out: &Path) -> anyhow::Result<()> {
+    let db = out.join("inkine.db");
+    if db.exists() && !out.join(DEMO_MARKER).exists() {
+        anyhow::bail!(
+            "{} exists and was not made by `inkine demo`: the demo writes its own database there and would replace it; give another --out",
+            db.display()
+        );
+    }
+    Ok(())
+}
+
 /// Writes each fused gesture's joint loads as CSV; returns the files.
 fn write_csv(
     store: &Store,
@@ -54,6 +71,9 @@ fn write_csv(
 /// `inkine demo`
 pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     let out = &a.out;
+    let db = out.join("inkine.db");
+    // before anything is written: a database the demo did not make is the user's
+    refuse_a_users_database(out)?;
     let sim = SimArgs {
         out: out.clone(),
         gestures: a.pitches,
@@ -67,20 +87,25 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         json: false,
     };
     let scenario = simulate::scenario(&sim)?;
-    println!(
+    say!(
         "simulating {} pitches of a 90 kg, 1.85 m right-handed pitcher into {}",
         a.pitches,
         out.display()
     );
     let written = simulate::write(&scenario, out, false)?;
-    // a fresh database every run
-    let db = out.join("inkine.db");
+    // a fresh database every run: the last demo's, and only that, is replaced
     for suffix in ["", "-wal", "-shm"] {
         let f = out.join(format!("inkine.db{suffix}"));
         if f.exists() {
             std::fs::remove_file(&f).with_context(|| f.display().to_string())?;
         }
     }
+    let marker = out.join(DEMO_MARKER);
+    std::fs::write(
+        &marker,
+        "this folder's inkine.db was made by `inkine demo`, which replaces it\n",
+    )
+    .with_context(|| marker.display().to_string())?;
     people::init(&db)?;
     people::player(
         &db,
@@ -220,23 +245,23 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     // the first pitch's joint loads and hand data as figures (node 1: hand)
     let first = &fused.fused[0];
     let figures = crate::plot::demo_figures(&store, out, first.gesture, first.number, 1)?;
-    println!();
-    println!("per-pitch joint loads ({} pitches):", fused.fused.len());
+    say!();
+    say!("per-pitch joint loads ({} pitches):", fused.fused.len());
     let stats = crate::stats::collect(&store, Some(inkine_store::SessionId(session)), false)?;
     crate::stats::print(&store, &stats)?;
-    println!();
-    println!(
+    say!();
+    say!(
         "database {}; joint loads of each pitch in {}/pitch-N-joints.csv ({csv} files)",
         db.display(),
         out.display()
     );
-    println!("for Foxglove (3D skeleton, plots) and OpenSim (OpenSense .sto, joint angles .mot):");
+    say!("for Foxglove (3D skeleton, plots) and OpenSim (OpenSense .sto, joint angles .mot):");
     for f in &exported {
-        println!("  {}", f.display());
+        say!("  {}", f.display());
     }
-    println!("figures of pitch {}:", first.number);
+    say!("figures of pitch {}:", first.number);
     for f in &figures {
-        println!("  {}", f.display());
+        say!("  {}", f.display());
     }
     Ok(())
 }

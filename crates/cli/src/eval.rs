@@ -518,7 +518,7 @@ pub fn run(db: &Path, a: &EvalArgs) -> anyhow::Result<()> {
     if a.json {
         return json(&out);
     }
-    println!(
+    say!(
         "gesture {} (pitch {}) against {} over {:.3}..{:.3} s",
         out.gesture,
         out.number,
@@ -526,14 +526,16 @@ pub fn run(db: &Path, a: &EvalArgs) -> anyhow::Result<()> {
         out.window_s[0],
         out.window_s[1]
     );
-    println!("time: {}", out.alignment);
+    say!("time: {}", out.alignment);
     for c in &out.clock_residuals {
-        println!(
+        say!(
             "  node {}: stored base time − true time {:+.3} ms mean, {:.3} ms max",
-            c.node, c.mean_ms, c.max_abs_ms
+            c.node,
+            c.mean_ms,
+            c.max_abs_ms
         );
     }
-    println!();
+    say!();
     let f1 = |v: f64| format!("{v:.1}");
     let rows: Vec<Vec<String>> = out
         .estimates

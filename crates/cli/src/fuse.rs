@@ -92,7 +92,7 @@ pub fn run(db: &std::path::Path, a: &FuseArgs) -> anyhow::Result<()> {
     if a.json {
         return json(&out);
     }
-    println!(
+    say!(
         "{} gestures fused ({}), {} skipped",
         out.fused.len(),
         a.mode.as_str(),
@@ -105,7 +105,7 @@ pub fn run(db: &std::path::Path, a: &FuseArgs) -> anyhow::Result<()> {
         .collect();
     print_table(&rows);
     for r in &out.runs {
-        println!("session {}: run {}", r.session, r.run);
+        say!("session {}: run {}", r.session, r.run);
         crate::provenance::print_flags(&store, r.session)?;
     }
     Ok(())

@@ -47,12 +47,13 @@ pub fn run(db: &std::path::Path, a: &ImportArgs) -> anyhow::Result<()> {
 /// One file's import, as the text output shows it.
 pub(crate) fn print_result(r: &FileResult) {
     if r.already_imported {
-        println!(
+        say!(
             "{}: already imported (import {}), nothing added",
-            r.file, r.import_id
+            r.file,
+            r.import_id
         );
     } else {
-        println!(
+        say!(
             "{}: import {}: {} gestures ({} new), {} samples stored, {} outside gestures, {} blocks lost",
             r.file,
             r.import_id,
@@ -64,10 +65,10 @@ pub(crate) fn print_result(r: &FileResult) {
         );
         // the damage, where it is: kept short for a badly damaged card
         for d in r.damage.iter().take(MAX_DAMAGE_LINES) {
-            println!("  {}: lost {d}", r.file);
+            say!("  {}: lost {d}", r.file);
         }
         if r.damage.len() > MAX_DAMAGE_LINES {
-            println!(
+            say!(
                 "  {}: ... and {} more damaged regions (see `inkine log inspect --issues`)",
                 r.file,
                 r.damage.len() - MAX_DAMAGE_LINES

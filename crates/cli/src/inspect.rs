@@ -179,7 +179,7 @@ pub fn run(a: &InspectArgs) -> anyhow::Result<()> {
 }
 
 fn print(r: &Report, all_issues: bool) {
-    println!(
+    say!(
         "{}: {} bytes, {} blocks read, {} blocks lost, {} records, {} bytes of blank card after the log",
         r.file,
         r.bytes_read,
@@ -189,19 +189,19 @@ fn print(r: &Report, all_issues: bool) {
         r.trailing_blank_bytes
     );
     if r.lost_blocks_by_reason.is_empty() {
-        println!("no block lost");
+        say!("no block lost");
     } else {
-        println!("blocks lost, by reason:");
+        say!("blocks lost, by reason:");
         for (why, n) in &r.lost_blocks_by_reason {
-            println!("  {why:<20} {n}");
+            say!("  {why:<20} {n}");
         }
     }
     let kept = r.issues.iter().filter(|i| i.records_kept).count();
     if kept > 0 {
-        println!("out-of-sequence blocks (records kept): {kept}");
+        say!("out-of-sequence blocks (records kept): {kept}");
     }
     if all_issues && !r.issues.is_empty() {
-        println!("issues:");
+        say!("issues:");
         let rows: Vec<Vec<String>> = r
             .issues
             .iter()
@@ -224,7 +224,7 @@ fn print(r: &Report, all_issues: bool) {
                 .iter()
                 .map(|(why, k)| format!("{k} ({why})"))
                 .collect();
-            println!(
+            say!(
                 "node {}: records lost on the node: {}",
                 n.node,
                 parts.join(", ")

@@ -13,6 +13,8 @@
 //! `fuse_gestures`, `process_session`) and print; the day-scale benchmark
 //! (`benches/day.rs`) calls the same functions.
 
+#[macro_use]
+pub mod output;
 pub mod args;
 pub mod calibrate;
 #[cfg(feature = "sim")]
@@ -24,7 +26,6 @@ pub mod fuse;
 pub mod import;
 mod inspect;
 mod orient;
-pub mod output;
 pub mod people;
 pub mod plot;
 pub mod process;

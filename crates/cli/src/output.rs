@@ -1,6 +1,36 @@
 //! Printing: JSON for machines, aligned tables for people, and progress
 //! bars only when stderr is a terminal; and the one way output files are
 //! written, [`write_atomically`].
+//!
+//! Everything the commands print on standard output goes through [`say!`]: a
+//! reader that stops early (`inkine stats | head`) ends the command quietly,
+//! as any Unix filter does, instead of a panic.
+
+/// `println!` for the commands' output: a closed standard output (a broken
+/// pipe) ends the process quietly with success, after what was written.
+#[macro_export]
+macro_rules! say {
+    () => {
+        $crate::output::say_line(format_args!(""))
+    };
+    ($($arg:tt)*) => {
+        $crate::output::say_line(format_args!($($arg)*))
+    };
+}
+
+/// One line on standard output ([`say!`]). The reader that closed the pipe
+/// asked for nothing more, and every database write before it is committed,
+/// so the process ends there; any other failure to print is a panic, as
+/// `println!`'s.
+pub fn say_line(args: std::fmt::Arguments<'_>) {
+    let mut out = std::io::stdout().lock();
+    let written = out.write_fmt(args).and_then(|()| out.write_all(b"\n"));
+    match written {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
+        Err(e) => panic!("failed printing to stdout: {e}"),
+    }
+}
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -10,7 +40,7 @@ use std::path::Path;
 
 /// Prints a value as pretty JSON on stdout.
 pub fn json<T: serde::Serialize>(value: &T) -> anyhow::Result<()> {
-    println!("{}", serde_json::to_string_pretty(value)?);
+    say!("{}", serde_json::to_string_pretty(value)?);
     Ok(())
 }
 
@@ -30,7 +60,7 @@ pub fn table(header: &[&str], rows: &[Vec<String>]) {
             }
             s.push_str(&format!("{c:<w$}"));
         }
-        println!("{}", s.trim_end());
+        say!("{}", s.trim_end());
     };
     line(header.to_vec());
     for row in rows {

@@ -25,9 +25,9 @@ pub fn init(db: &Path) -> anyhow::Result<()> {
     let store = Store::open(db).with_context(|| db.display().to_string())?;
     let v = store.schema_version()?;
     if existed {
-        println!("{}: schema version {v} (up to date)", db.display());
+        say!("{}: schema version {v} (up to date)", db.display());
     } else {
-        println!("{}: created, schema version {v}", db.display());
+        say!("{}: created, schema version {v}", db.display());
     }
     Ok(())
 }
@@ -62,7 +62,7 @@ pub fn player(db: &Path, cmd: PlayerCommand) -> anyhow::Result<()> {
             p.validate()?;
             let mut store = open(db)?;
             let id = store.add_player(&p)?;
-            println!("{id}");
+            say!("{id}");
         }
         PlayerCommand::List(f) => {
             let players = open(db)?.players()?;
@@ -98,24 +98,27 @@ pub fn player(db: &Path, cmd: PlayerCommand) -> anyhow::Result<()> {
                 return json(&p);
             }
             let i = &p.info;
-            println!("player {}: {} {}", p.id, i.first_name, i.last_name);
-            println!("  number        {}", opt(i.number));
-            println!("  type          {}", i.player_type);
-            println!("  born          {}", opt(i.date_of_birth.as_ref()));
-            println!("  age           {}", opt(i.age_years));
-            println!("  height        {:.3} m", i.height_m);
-            println!("  mass          {:.1} kg", i.mass_kg);
-            println!("  throws, bats  {}, {}", i.pitching_hand, i.batting_hand);
-            println!(
+            say!("player {}: {} {}", p.id, i.first_name, i.last_name);
+            say!("  number        {}", opt(i.number));
+            say!("  type          {}", i.player_type);
+            say!("  born          {}", opt(i.date_of_birth.as_ref()));
+            say!("  age           {}", opt(i.age_years));
+            say!("  height        {:.3} m", i.height_m);
+            say!("  mass          {:.1} kg", i.mass_kg);
+            say!("  throws, bats  {}, {}", i.pitching_hand, i.batting_hand);
+            say!(
                 "  shoulder      pain before: {}, surgery before: {}",
-                i.prev_shoulder_pain, i.prev_shoulder_surgery
+                i.prev_shoulder_pain,
+                i.prev_shoulder_surgery
             );
             match &i.anthropometrics {
-                Some(a) => println!(
+                Some(a) => say!(
                     "  lengths       forearm {:.3} m, upper arm {:.3} m, sternum-shoulder {:.3} m",
-                    a.forearm_length_m, a.upper_arm_length_m, a.sternum_to_shoulder_m
+                    a.forearm_length_m,
+                    a.upper_arm_length_m,
+                    a.sternum_to_shoulder_m
                 ),
-                None => println!("  lengths       not measured"),
+                None => say!("  lengths       not measured"),
             }
         }
     }
@@ -159,7 +162,7 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
             };
             let mut store = open(db)?;
             let id = store.add_session(&s)?;
-            println!("{id}");
+            say!("{id}");
         }
         SessionCommand::List(l) => {
             let sessions = open(db)?.sessions(l.player.map(PlayerId))?;
@@ -211,15 +214,19 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
                 });
             }
             let i = &s.info;
-            println!(
+            say!(
                 "session {}: {} on {} (player {}, {})",
-                s.id, i.name, i.date, i.player, i.player_type
+                s.id,
+                i.name,
+                i.date,
+                i.player,
+                i.player_type
             );
             if !i.placement.comment.is_empty() {
-                println!("  comment: {}", i.placement.comment);
+                say!("  comment: {}", i.placement.comment);
             }
             for (seg, n) in i.placement.nodes() {
-                println!("  node {n:>3} on the {seg}");
+                say!("  node {n:>3} on the {seg}");
             }
             let p = &i.placement;
             for (what, d) in [
@@ -235,7 +242,7 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
                 ("bat tip to node", p.dist_bat_tip_to_node_m),
             ] {
                 if let Some(d) = d {
-                    println!("  {what}: {d:.3} m");
+                    say!("  {what}: {d:.3} m");
                 }
             }
             for (node, standoff, face) in [
@@ -251,16 +258,16 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
             ] {
                 match (standoff, face) {
                     (None, None) => {}
-                    (s, f) => println!(
+                    (s, f) => say!(
                         "  {node} node: {} off the bone, {} face",
                         s.map_or_else(|| "default distance".to_string(), |s| format!("{s:.3} m")),
                         f.map_or("default", NodeFace::as_str)
                     ),
                 }
             }
-            println!("imported files: {}", imports.len());
+            say!("imported files: {}", imports.len());
             for f in &imports {
-                println!(
+                say!(
                     "  {} {} ({} bytes, sha256 {}…): {} gestures, {} samples stored, {} outside gestures, {} blocks lost",
                     f.id,
                     f.file_name,
@@ -272,7 +279,7 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
                     f.blocks_lost
                 );
             }
-            println!("gestures: {}", gestures.len());
+            say!("gestures: {}", gestures.len());
             let rows: Vec<Vec<String>> = gestures
                 .iter()
                 .map(|g| {
@@ -309,7 +316,7 @@ pub fn node(db: &Path, cmd: NodeCommand) -> anyhow::Result<()> {
         NodeCommand::Add(a) => {
             let mut store = open(db)?;
             store.upsert_node(a.id, a.hw_rev, &a.notes)?;
-            println!("{}", a.id);
+            say!("{}", a.id);
         }
         NodeCommand::List(f) => {
             let nodes = open(db)?.nodes()?;

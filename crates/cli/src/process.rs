@@ -45,7 +45,7 @@ pub fn run(db: &std::path::Path, a: &ProcessArgs) -> anyhow::Result<()> {
     for s in &out.fuse.skipped {
         eprintln!("inkine: gesture {} skipped: {}", s.gesture, s.reason);
     }
-    println!(
+    say!(
         "{} gestures fused ({}), {} skipped",
         out.fuse.fused.len(),
         a.mode.as_str(),
@@ -58,7 +58,7 @@ pub fn run(db: &std::path::Path, a: &ProcessArgs) -> anyhow::Result<()> {
         .map(|f| (f.session, f.number, f.gesture, &f.stats))
         .collect();
     crate::fuse::print_table(&rows);
-    println!("session {}: run {}", i.session, out.run);
+    say!("session {}: run {}", i.session, out.run);
     crate::provenance::print_flags(&store, SessionId(i.session))?;
     Ok(())
 }

@@ -58,7 +58,7 @@ pub fn print_flag_list(flags: &[QualityFlag]) {
             FlagSeverity::InputsWrong => "IMPLAUSIBLE",
             FlagSeverity::Notice => "notice",
         };
-        println!("  {tag}: {about}: {} [{}]", f.message, f.code);
+        say!("  {tag}: {about}: {} [{}]", f.message, f.code);
     }
 }
 
@@ -72,7 +72,7 @@ pub fn print_flags(store: &Store, session: SessionId) -> anyhow::Result<bool> {
         .iter()
         .filter(|f| f.severity == FlagSeverity::InputsWrong)
         .count();
-    println!(
+    say!(
         "session {session}: {} flag{} ({wrong} saying the inputs are wrong)",
         flags.len(),
         if flags.len() == 1 { "" } else { "s" }
@@ -104,19 +104,19 @@ pub fn print_inputs(store: &Store, session: SessionId) -> anyhow::Result<()> {
         rows.push(vec![i.node.to_string(), calibration, mounting]);
     }
     if rows.is_empty() {
-        println!("session {session}: no inputs recorded yet");
+        say!("session {session}: no inputs recorded yet");
     } else {
-        println!("session {session}: inputs");
+        say!("session {session}: inputs");
         table(&["node", "calibration", "mounting"], &rows);
     }
     for (run, gestures) in store.result_runs(session)? {
         let Some(run) = run else {
-            println!("  {gestures} gesture results of no recorded run");
+            say!("  {gestures} gesture results of no recorded run");
             continue;
         };
         let r = store.run(run)?;
         if !r.known {
-            println!(
+            say!(
                 "  run {run}: {gestures} gesture results stored before inkine recorded provenance (inputs unknown)"
             );
             continue;
@@ -130,7 +130,7 @@ pub fn print_inputs(store: &Store, session: SessionId) -> anyhow::Result<()> {
                 None => format!("node {} cal v{}", i.node, i.calibration),
             })
             .collect();
-        println!(
+        say!(
             "  run {run} ({}, {}, {}): {gestures} gesture results; {}",
             r.run.kind,
             r.run.mode.as_deref().unwrap_or("-"),

@@ -332,7 +332,7 @@ pub fn run(a: &SimArgs) -> anyhow::Result<()> {
     if a.json {
         return json(&out);
     }
-    println!(
+    say!(
         "{}: {} gestures over {:.1} s, {} cards",
         out.out.display(),
         out.gestures,
@@ -340,7 +340,7 @@ pub fn run(a: &SimArgs) -> anyhow::Result<()> {
         out.cards.len()
     );
     for c in &out.cards {
-        println!(
+        say!(
             "  {} (node {}, {}): {} bytes, {} records, {} lost to SD stalls",
             c.file.display(),
             c.node,
@@ -350,12 +350,12 @@ pub fn run(a: &SimArgs) -> anyhow::Result<()> {
             c.records_lost_stall
         );
     }
-    println!(
+    say!(
         "  calibration models: {} JSON files (nodeN-calibration.json)",
         out.calibration_files.len()
     );
     if !out.rig_sheets.is_empty() {
-        println!(
+        say!(
             "  calibration rig: {} nodes, static poses, turntable and drill \
              (nodeN-rig-*.img with their step sheets nodeN-rig-*.json); \
              alignment pose: nodeN-align.img",
@@ -363,14 +363,14 @@ pub fn run(a: &SimArgs) -> anyhow::Result<()> {
         );
     }
     if !out.session_add_flags.is_empty() {
-        println!(
+        say!(
             "  node placement as measured: {} (store it with `inkine session add ... {}`)",
             out.placement_file.display(),
             out.session_add_flags.join(" ")
         );
     }
     if !out.truth_files.is_empty() {
-        println!(
+        say!(
             "  ground truth: {} CSV files (truth-NNN.csv)",
             out.truth_files.len()
         );

@@ -89,9 +89,9 @@ pub fn print(store: &Store, stats: &[SessionStats]) -> anyhow::Result<()> {
     print_table(&rows);
     for s in stats {
         let Some(sum) = &s.summary else { continue };
-        println!();
-        println!("session {}: {} pitches", s.session, sum.gestures);
-        println!("peaks of the 1 kHz series as fused:");
+        say!();
+        say!("session {}: {} pitches", s.session, sum.gestures);
+        say!("peaks of the 1 kHz series as fused:");
         peak_table([
             sum.max_external_rotation_rad,
             sum.peak_ir_velocity_rad_s,
@@ -101,7 +101,7 @@ pub fn print(store: &Store, stats: &[SessionStats]) -> anyhow::Result<()> {
         ]);
         print_low_passed(&s.gestures);
         print_segments(&s.segments);
-        println!();
+        say!();
         crate::provenance::print_inputs(store, s.session)?;
         crate::provenance::print_flags(store, s.session)?;
     }
@@ -144,8 +144,8 @@ fn print_low_passed(gestures: &[GestureStats]) {
     let of = |f: fn(&inkine_store::LowPassedPeaks) -> f64| {
         inkine_pipeline::fuse::spread(inkine_fusion::stats::Summary::of(lp.iter().map(f)))
     };
-    println!();
-    println!(
+    say!();
+    say!(
         "low-passed at {} Hz as motion labs report them (compare these with published values):",
         first.cutoff_hz
     );
@@ -164,7 +164,7 @@ fn print_segments(segments: &[SessionSegmentSummary]) {
     if segments.is_empty() {
         return;
     }
-    println!();
+    say!();
     let cell = |x: Option<Spread>, k: f64, digits: usize| match x {
         Some(x) => format!(
             "{:.digits$} ± {:.digits$} ({:.digits$}..{:.digits$})",

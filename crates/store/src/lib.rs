@@ -77,6 +77,12 @@ pub struct Store {
     in_batch: bool,
 }
 
+/// An SQL identifier quoted, its own quotes doubled: a table name read from
+/// a database file is text of that file's author, never SQL of ours.
+pub(crate) fn quoted(identifier: &str) -> String {
+    format!("\"{}\"", identifier.replace('"', "\"\""))
+}
+
 impl Store {
     /// Opens (creating if needed) the database at `path` and migrates it to
     /// [`schema::SCHEMA_VERSION`].
@@ -284,12 +290,12 @@ impl Store {
         names.retain(|n| !n.starts_with("sqlite_"));
         let mut out = Vec::with_capacity(names.len());
         for name in names {
-            // table names come from sqlite_master, never from a caller
-            let n: i64 =
-                self.conn
-                    .query_row(&format!("SELECT count(*) FROM \"{name}\""), [], |r| {
-                        r.get(0)
-                    })?;
+            // the file's own names, which a hostile file may have made hostile
+            let n: i64 = self.conn.query_row(
+                &format!("SELECT count(*) FROM {}", quoted(&name)),
+                [],
+                |r| r.get(0),
+            )?;
             out.push((name, n as u64));
         }
         Ok(out)
@@ -311,7 +317,9 @@ impl Store {
                 value: table.to_string(),
                 why: "a table of the inkine schema",
             })?;
-        let mut stmt = self.conn.prepare(&format!("SELECT * FROM \"{name}\""))?;
+        let mut stmt = self
+            .conn
+            .prepare(&format!("SELECT * FROM {}", quoted(&name)))?;
         let columns: Vec<String> = stmt.column_names().iter().map(|c| c.to_string()).collect();
         let io = |source| StoreError::Io {
             path: std::path::PathBuf::from(&name),
@@ -410,6 +418,23 @@ mod tests {
             .collect();
         assert_eq!(forces, [1.0, 2.0, 3.0, 4.0]);
         assert_eq!(series[1].samples[1].sample_index, 1);
+    }
+
+    #[test]
+    fn a_hostile_table_name_is_an_identifier_not_sql() {
+        let s = Store::open_in_memory().unwrap();
+        s.conn
+            .execute_batch(r#"CREATE TABLE "x"" UNION SELECT 42 --" (A INTEGER); INSERT INTO "x"" UNION SELECT 42 --" VALUES (7);"#)
+            .unwrap();
+        let counts = s.table_counts().unwrap();
+        let hostile = counts
+            .iter()
+            .find(|(n, _)| n.starts_with("x\""))
+            .expect("listed");
+        assert_eq!(hostile.1, 1, "counted as a table, not run as SQL");
+        let mut csv = Vec::new();
+        s.export_table_csv(&hostile.0.clone(), &mut csv).unwrap();
+        assert_eq!(String::from_utf8(csv).unwrap(), "A\n7\n");
     }
 
     #[test]

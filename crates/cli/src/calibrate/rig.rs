@@ -127,7 +127,7 @@ pub fn node(db: &Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
             calibration: &cal,
         });
     }
-    println!(
+    say!(
         "node {}: calibration fitted from {} rig recording{} and stored (version {version})",
         cal.node,
         loaded.len(),
@@ -291,7 +291,7 @@ pub fn align(db: &Path, a: &SessionAlign) -> anyhow::Result<()> {
     if a.json {
         return json(&done);
     }
-    println!(
+    say!(
         "session {}: {} node{} aligned",
         a.session,
         done.len(),

@@ -100,7 +100,7 @@ pub fn run(db: &Path, a: &PlotArgs) -> anyhow::Result<()> {
         return json(&out);
     }
     let series: usize = out.panels.iter().map(|p| p.series.len()).sum();
-    println!(
+    say!(
         "{}: {} of gesture {}, {} panels, {series} lines, {}×{} px",
         out.file.display(),
         match a.what {
