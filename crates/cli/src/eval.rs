@@ -20,7 +20,6 @@
 
 use crate::args::EvalArgs;
 use crate::output::{json, table};
-use crate::people::open;
 use anyhow::{Context, anyhow};
 use inkine_sim::camera::{CameraConfig, camera_estimate};
 use inkine_sim::scenario::{Scenario, Session};
@@ -513,7 +512,7 @@ fn median_period(xs: &[Instant]) -> f64 {
 
 /// `inkine eval`
 pub fn run(db: &Path, a: &EvalArgs) -> anyhow::Result<()> {
-    let store = open(db)?;
+    let store = crate::people::open_read(db)?;
     let out = evaluate(&store, a)?;
     if a.json {
         return json(&out);

@@ -16,7 +16,21 @@ pub fn open(db: &Path) -> anyhow::Result<Store> {
             db.display()
         );
     }
-    Store::open(db).with_context(|| db.display().to_string())
+    // the store's errors name the file
+    Ok(Store::open_existing(db)?)
+}
+
+/// The database at `db`, to read only: nothing in the file changes, and it
+/// reads while another inkine writes (waiting while that one commits).
+pub fn open_read(db: &Path) -> anyhow::Result<Store> {
+    if !db.exists() {
+        anyhow::bail!(
+            "{}: no such database (create it with `inkine init --db {}`)",
+            db.display(),
+            db.display()
+        );
+    }
+    Ok(Store::open_read_only(db)?)
 }
 
 /// `inkine init`
@@ -65,7 +79,7 @@ pub fn player(db: &Path, cmd: PlayerCommand) -> anyhow::Result<()> {
             say!("{id}");
         }
         PlayerCommand::List(f) => {
-            let players = open(db)?.players()?;
+            let players = open_read(db)?.players()?;
             if f.json {
                 return json(&players);
             }
@@ -93,7 +107,7 @@ pub fn player(db: &Path, cmd: PlayerCommand) -> anyhow::Result<()> {
             );
         }
         PlayerCommand::Show(s) => {
-            let p = open(db)?.player(PlayerId(s.id))?;
+            let p = open_read(db)?.player(PlayerId(s.id))?;
             if s.json {
                 return json(&p);
             }
@@ -165,7 +179,7 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
             say!("{id}");
         }
         SessionCommand::List(l) => {
-            let sessions = open(db)?.sessions(l.player.map(PlayerId))?;
+            let sessions = open_read(db)?.sessions(l.player.map(PlayerId))?;
             if l.json {
                 return json(&sessions);
             }
@@ -192,7 +206,7 @@ pub fn session(db: &Path, cmd: SessionCommand) -> anyhow::Result<()> {
         }
         SessionCommand::Align(a) => return crate::calibrate::rig::align(db, &a),
         SessionCommand::Show(a) => {
-            let store = open(db)?;
+            let store = open_read(db)?;
             let s = store.session(SessionId(a.id))?;
             let imports = store.imports(s.id)?;
             let gestures = store.gestures(s.id)?;
@@ -319,7 +333,7 @@ pub fn node(db: &Path, cmd: NodeCommand) -> anyhow::Result<()> {
             say!("{}", a.id);
         }
         NodeCommand::List(f) => {
-            let nodes = open(db)?.nodes()?;
+            let nodes = open_read(db)?.nodes()?;
             if f.json {
                 return json(&nodes);
             }

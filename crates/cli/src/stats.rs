@@ -4,7 +4,6 @@
 use crate::args::StatsArgs;
 use crate::fuse::print_table;
 use crate::output::{json, table};
-use crate::people::open;
 use inkine_store::physics::SessionSegmentSummary;
 use inkine_store::{
     FlagSeverity, GestureStats, QualityFlag, SessionId, SessionInput, SessionPitchSummary, Spread,
@@ -201,7 +200,7 @@ fn print_segments(segments: &[SessionSegmentSummary]) {
 
 /// `inkine stats`
 pub fn run(db: &std::path::Path, a: &StatsArgs) -> anyhow::Result<()> {
-    let store = open(db)?;
+    let store = crate::people::open_read(db)?;
     let stats = collect(&store, a.session.map(SessionId), a.accept_implausible)?;
     if a.json {
         return json(&stats);

@@ -24,6 +24,26 @@ pub enum StoreError {
         /// Newest version this build knows.
         supported: u32,
     },
+    /// The file is not an inkine database (missing, empty, or no schema).
+    #[error("{}: not an inkine database (create one with `inkine init --db {}`)", path.display(), path.display())]
+    NotADatabase {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A read-only open of a database an older inkine wrote.
+    #[error(
+        "{}: schema version {found}, this program's is {supported}: run `inkine init --db {}` to migrate it",
+        path.display(),
+        path.display()
+    )]
+    SchemaTooOld {
+        /// The file.
+        path: PathBuf,
+        /// Version found in the file.
+        found: u32,
+        /// This build's version.
+        supported: u32,
+    },
     /// A row the caller named does not exist.
     #[error("no {what} with id {id}")]
     NotFound {

@@ -77,6 +77,41 @@ pub struct Store {
     in_batch: bool,
 }
 
+/// The schema version SQLite's header records (`user_version`), read
+/// without changing anything.
+fn version_of(conn: &Connection) -> Result<u32> {
+    Ok(conn.pragma_query_value(None, "user_version", |r| r.get(0))?)
+}
+
+/// A connection to an inkine database that exists: a missing, empty or
+/// schema-less file is refused without being created or written, and a
+/// newer schema too.
+fn existing(path: &Path, flags: rusqlite::OpenFlags) -> Result<Connection> {
+    let not_inkine = || StoreError::NotADatabase {
+        path: path.to_path_buf(),
+    };
+    let meta = std::fs::metadata(path).map_err(|source| StoreError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if !meta.is_file() || meta.len() == 0 {
+        return Err(not_inkine());
+    }
+    let conn = Connection::open_with_flags(path, flags | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX)?;
+    conn.busy_timeout(BUSY_TIMEOUT)?;
+    let found = version_of(&conn).map_err(|_| not_inkine())?;
+    if found == 0 {
+        return Err(not_inkine());
+    }
+    if found > schema::SCHEMA_VERSION {
+        return Err(StoreError::SchemaTooNew {
+            found,
+            supported: schema::SCHEMA_VERSION,
+        });
+    }
+    Ok(conn)
+}
+
 /// An SQL identifier quoted, its own quotes doubled: a table name read from
 /// a database file is text of that file's author, never SQL of ours.
 pub(crate) fn quoted(identifier: &str) -> String {
@@ -85,9 +120,62 @@ pub(crate) fn quoted(identifier: &str) -> String {
 
 impl Store {
     /// Opens (creating if needed) the database at `path` and migrates it to
-    /// [`schema::SCHEMA_VERSION`].
+    /// [`schema::SCHEMA_VERSION`]: `inkine init`. A database written by a
+    /// newer inkine is refused before anything in the file changes.
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
         let conn = Connection::open(path.as_ref())?;
+        // first, so that a file another connection holds is waited for
+        conn.busy_timeout(BUSY_TIMEOUT)?;
+        let found = version_of(&conn)?;
+        if found > schema::SCHEMA_VERSION {
+            return Err(StoreError::SchemaTooNew {
+                found,
+                supported: schema::SCHEMA_VERSION,
+            });
+        }
+        Self::writable(conn, path.as_ref())
+    }
+
+    /// Opens the inkine database at `path` for writing, migrating an older
+    /// one: every command but `init`. A missing file, an empty one or one
+    /// that holds no inkine schema is refused, and not created or changed.
+    pub fn open_existing(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let conn = existing(path, rusqlite::OpenFlags::SQLITE_OPEN_READ_WRITE)?;
+        Self::writable(conn, path)
+    }
+
+    /// Opens the inkine database at `path` to read it only, for the commands
+    /// that only read (`stats`, `export`, `session show`, ...): it changes
+    /// nothing in the file (no journal switch, no migration), so it reads
+    /// while another inkine writes, even one that holds the file in the
+    /// rollback journal (`Store::alone`), waiting at most the busy timeout
+    /// while that one commits. A database of an older schema is refused
+    /// with a word on `inkine init`, which migrates it.
+    pub fn open_read_only(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let conn = existing(path, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY)?;
+        let found = version_of(&conn)?;
+        if found < schema::SCHEMA_VERSION {
+            return Err(StoreError::SchemaTooOld {
+                path: path.to_path_buf(),
+                found,
+                supported: schema::SCHEMA_VERSION,
+            });
+        }
+        conn.pragma_update(None, "foreign_keys", "ON")?;
+        bulk_cache(&conn)?;
+        Ok(Self {
+            checkpointer: None,
+            conn,
+            bulk_depth: 0,
+            in_batch: false,
+        })
+    }
+
+    /// [`Store::open`] past its version check: the pragmas, the migration
+    /// and the WAL checkpointer.
+    fn writable(conn: Connection, path: &Path) -> Result<Self> {
         // 16 KiB pages (a new database only; an existing one keeps its own):
         // measured on a day's import, fewer B-tree splits per sample row than
         // 4 KiB, and less waste than 32 or 64 KiB
@@ -100,7 +188,7 @@ impl Store {
         conn.pragma_update(None, "temp_store", "MEMORY")?;
         bulk_cache(&conn)?;
         let mut store = Self::setup(conn, schema::SCHEMA_VERSION)?;
-        store.checkpointer = checkpoint::Checkpointer::start(path.as_ref());
+        store.checkpointer = checkpoint::Checkpointer::start(path);
         if store.checkpointer.is_some() {
             store.conn.pragma_update(
                 None,
@@ -418,6 +506,67 @@ mod tests {
             .collect();
         assert_eq!(forces, [1.0, 2.0, 3.0, 4.0]);
         assert_eq!(series[1].samples[1].sample_index, 1);
+    }
+
+    #[test]
+    fn a_database_from_the_future_is_refused_and_left_as_it_was() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("future.db");
+        {
+            let conn = Connection::open(&path).unwrap();
+            conn.execute_batch("PRAGMA journal_mode = WAL; CREATE TABLE T (A); PRAGMA user_version = 99;")
+                .unwrap();
+        }
+        let before = std::fs::read(&path).unwrap();
+        assert!(matches!(Store::open(&path), Err(StoreError::SchemaTooNew { found: 99, .. })));
+        assert!(matches!(
+            Store::open_existing(&path),
+            Err(StoreError::SchemaTooNew { found: 99, .. })
+        ));
+        assert!(matches!(
+            Store::open_read_only(&path),
+            Err(StoreError::SchemaTooNew { found: 99, .. })
+        ));
+        assert_eq!(std::fs::read(&path).unwrap(), before, "not a byte changed");
+    }
+
+    #[test]
+    fn only_init_creates_a_database() {
+        let dir = tempfile::tempdir().unwrap();
+        let empty = dir.path().join("empty.db");
+        std::fs::write(&empty, b"").unwrap();
+        assert!(matches!(Store::open_existing(&empty), Err(StoreError::NotADatabase { .. })));
+        assert!(matches!(Store::open_read_only(&empty), Err(StoreError::NotADatabase { .. })));
+        assert_eq!(std::fs::metadata(&empty).unwrap().len(), 0, "left empty");
+        let missing = dir.path().join("missing.db");
+        assert!(Store::open_existing(&missing).is_err());
+        assert!(!missing.exists(), "not created");
+        // an older schema is migrated by a writer, and refused by a reader
+        let old = dir.path().join("v8.db");
+        drop(Store::setup(Connection::open(&old).unwrap(), 8).unwrap());
+        assert!(matches!(Store::open_read_only(&old), Err(StoreError::SchemaTooOld { found: 8, .. })));
+        assert_eq!(Store::open_existing(&old).unwrap().schema_version().unwrap(), schema::SCHEMA_VERSION);
+    }
+
+    #[test]
+    fn a_reader_reads_while_a_writer_holds_the_file_in_the_rollback_journal() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("busy.db");
+        drop(Store::open(&path).unwrap());
+        let mut writer = Store::open_existing(&path).unwrap();
+        writer
+            .alone(|w| -> Result<()> {
+                w.conn
+                    .execute_batch("BEGIN IMMEDIATE; INSERT INTO NODE_DATA (NODE_ID) VALUES (1);")?;
+                // what `stats` opens while an import writes a card
+                let reader = Store::open_read_only(&path)?;
+                assert!(reader.nodes()?.is_empty(), "the import's card is not committed yet");
+                drop(reader);
+                w.conn.execute_batch("COMMIT")?;
+                Ok(())
+            })
+            .unwrap();
+        assert_eq!(Store::open_read_only(&path).unwrap().nodes().unwrap().len(), 1);
     }
 
     #[test]

@@ -10,7 +10,6 @@ pub mod schemas;
 
 use crate::args::{ExportArgs, ExportFormat};
 use crate::output::write_out;
-use crate::people::open;
 use anyhow::bail;
 use inkine_store::{CalibTable, Gesture, GestureId, Hand, ImuRange, Store};
 use std::io::Write;
@@ -208,7 +207,7 @@ pub fn gesture_files(
 
 /// `inkine export`
 pub fn run(db: &std::path::Path, a: &ExportArgs) -> anyhow::Result<()> {
-    let store = open(db)?;
+    let store = crate::people::open_read(db)?;
     let format = format_of(a);
     if format != ExportFormat::Csv {
         let Some(id) = a.gesture else {

@@ -12,7 +12,6 @@ mod render;
 
 use crate::args::{PlotArgs, PlotWhat};
 use crate::output::json;
-use crate::people::open;
 use inkine_store::{GestureId, Store};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -82,7 +81,7 @@ pub fn write_figure(
 
 /// `inkine plot`
 pub fn run(db: &Path, a: &PlotArgs) -> anyhow::Result<()> {
-    let store = open(db)?;
+    let store = crate::people::open_read(db)?;
     let sel = Selection {
         what: a.what,
         nodes: a.node.clone(),
