@@ -147,11 +147,12 @@ fn process_writes_what_import_calibrate_and_fuse_write() {
     killed_then_rerun(dir.path(), &cards, &images, &expected);
 
     // again: the cards are known, the session calibrated and fused anew
-    // (the statistics rows replaced, under new sequence ids)
+    // (each gesture's statistics row replaced in place, keeping its id; the
+    // session summaries under new ids)
     let again = ok(&one, &process);
     assert!(again.contains("already imported"), "{again}");
     for ((table, want), (_, have)) in expected.iter().zip(&tables(&one)) {
-        if table.ends_with("METADATA") {
+        if table.ends_with("METADATA") && table != "SWING_METADATA" {
             assert_eq!(want.lines().count(), have.lines().count(), "{table}");
         } else {
             assert!(want == have, "{table} differs after a second pass");

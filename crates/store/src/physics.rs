@@ -217,11 +217,8 @@ impl Store {
     ) -> Result<()> {
         // a savepoint: its own transaction, or part of a `Store::batch`
         let tx = self.savepoint()?;
-        for table in [
-            "GESTURE_PHYSICS",
-            "SWING_METADATA",
-            "SWING_SEGMENT_METADATA",
-        ] {
+        // SWING_METADATA is replaced in place below, so a gesture keeps its row's id
+        for table in ["GESTURE_PHYSICS", "SWING_SEGMENT_METADATA"] {
             tx.execute(
                 &format!("DELETE FROM {table} WHERE PLAYER_GESTURES_SEQ_ID = ?1"),
                 [gesture.0],
@@ -292,7 +289,36 @@ impl Store {
                 PEAK_ELBOW_VARUS_LP_INDEX, PEAK_SHOULDER_IR_LP_N_M, PEAK_SHOULDER_IR_LP_INDEX,
                 PEAK_DISTRACTION_LP_N, PEAK_DISTRACTION_LP_INDEX)
              VALUES (?1, 0, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
-                ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27)",
+                ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27)
+             ON CONFLICT (PLAYER_GESTURES_SEQ_ID) DO UPDATE SET
+                START_INDEX = excluded.START_INDEX,
+                END_INDEX = excluded.END_INDEX,
+                FUSION_MODE = excluded.FUSION_MODE,
+                SAMPLES = excluded.SAMPLES,
+                MAX_EXT_ROTATION_RAD = excluded.MAX_EXT_ROTATION_RAD,
+                MAX_EXT_ROTATION_INDEX = excluded.MAX_EXT_ROTATION_INDEX,
+                PEAK_IR_VELOCITY_RAD_S = excluded.PEAK_IR_VELOCITY_RAD_S,
+                PEAK_IR_VELOCITY_INDEX = excluded.PEAK_IR_VELOCITY_INDEX,
+                PEAK_ELBOW_VARUS_N_M = excluded.PEAK_ELBOW_VARUS_N_M,
+                PEAK_ELBOW_VARUS_INDEX = excluded.PEAK_ELBOW_VARUS_INDEX,
+                PEAK_SHOULDER_IR_N_M = excluded.PEAK_SHOULDER_IR_N_M,
+                PEAK_SHOULDER_IR_INDEX = excluded.PEAK_SHOULDER_IR_INDEX,
+                PEAK_DISTRACTION_N = excluded.PEAK_DISTRACTION_N,
+                PEAK_DISTRACTION_INDEX = excluded.PEAK_DISTRACTION_INDEX,
+                RELEASE_INDEX = excluded.RELEASE_INDEX,
+                RELEASE_BASE_S = excluded.RELEASE_BASE_S,
+                LOW_PASS_HZ = excluded.LOW_PASS_HZ,
+                MAX_EXT_ROTATION_LP_RAD = excluded.MAX_EXT_ROTATION_LP_RAD,
+                MAX_EXT_ROTATION_LP_INDEX = excluded.MAX_EXT_ROTATION_LP_INDEX,
+                PEAK_IR_VELOCITY_LP_RAD_S = excluded.PEAK_IR_VELOCITY_LP_RAD_S,
+                PEAK_IR_VELOCITY_LP_INDEX = excluded.PEAK_IR_VELOCITY_LP_INDEX,
+                PEAK_ELBOW_VARUS_LP_N_M = excluded.PEAK_ELBOW_VARUS_LP_N_M,
+                PEAK_ELBOW_VARUS_LP_INDEX = excluded.PEAK_ELBOW_VARUS_LP_INDEX,
+                PEAK_SHOULDER_IR_LP_N_M = excluded.PEAK_SHOULDER_IR_LP_N_M,
+                PEAK_SHOULDER_IR_LP_INDEX = excluded.PEAK_SHOULDER_IR_LP_INDEX,
+                PEAK_DISTRACTION_LP_N = excluded.PEAK_DISTRACTION_LP_N,
+                PEAK_DISTRACTION_LP_INDEX = excluded.PEAK_DISTRACTION_LP_INDEX,
+                RUN_ID = NULL",
             params![
                 gesture.0,
                 stats.samples.saturating_sub(1),
@@ -695,6 +721,26 @@ pub(crate) mod tests {
                 peak_distraction_n: p(900.0),
             }),
         }
+    }
+
+    #[test]
+    fn a_gesture_keeps_its_statistics_row_when_fused_again() {
+        let (mut s, _session, g) = one_gesture();
+        let id = |s: &Store| -> i64 {
+            s.conn
+                .query_row(
+                    "SELECT SWING_METADATA_SEQ_ID FROM SWING_METADATA WHERE PLAYER_GESTURES_SEQ_ID = ?1",
+                    [g.0],
+                    |r| r.get(0),
+                )
+                .unwrap()
+        };
+        s.replace_physics(g, &[], &stats(60.0), &[]).unwrap();
+        let first = id(&s);
+        s.replace_physics(g, &[], &stats(70.0), &[]).unwrap();
+        assert_eq!(id(&s), first, "replaced in place");
+        let back = s.pitch_stats(_session).unwrap();
+        assert_eq!(back[0].stats.peak_shoulder_ir_n_m.value, 70.0);
     }
 
     #[test]
