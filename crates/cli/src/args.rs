@@ -673,6 +673,13 @@ pub struct ImportArgs {
     /// before anything is written, naming each such card.
     #[arg(long)]
     pub all: bool,
+    /// Take a gesture-node's samples from these cards where an earlier card
+    /// already supplied them (a good copy of a card first imported damaged).
+    /// The earlier samples and what was calibrated from them are deleted;
+    /// the earlier import keeps its record, naming the one that replaced it.
+    /// Without it such a card is refused.
+    #[arg(long)]
+    pub replace: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,

@@ -213,6 +213,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             max_len_s: 5.0,
             // the session's own cards only: the demo has no others to refuse
             all: false,
+            replace: false,
             json: false,
         },
     )?;

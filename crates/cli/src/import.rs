@@ -16,6 +16,7 @@ pub fn settings(a: &ImportArgs) -> anyhow::Result<ImportSettings> {
         framing: framing_params(a.pre_roll_s, a.max_len_s)?,
         gesture_type: a.gesture_type,
         all_cards: a.all,
+        replace: a.replace,
     })
 }
 
@@ -63,6 +64,12 @@ pub(crate) fn print_result(r: &FileResult) {
             r.samples_outside_gestures,
             r.blocks_lost
         );
+        for old in &r.replaced {
+            say!("  {}: replaces samples of {old}", r.file);
+        }
+        for w in &r.warnings {
+            eprintln!("inkine: {}: {w}", r.file);
+        }
         // the damage, where it is: kept short for a badly damaged card
         for d in r.damage.iter().take(MAX_DAMAGE_LINES) {
             say!("  {}: lost {d}", r.file);

@@ -31,6 +31,10 @@ pub struct FileResult {
     /// The damaged regions, one line each (`byte OFFSET: PROBLEM`), when
     /// blocks were lost.
     pub damage: Vec<String>,
+    /// The earlier cards whose samples of some gesture-node it replaced.
+    pub replaced: Vec<String>,
+    /// What is odd about it (a node the session does not place).
+    pub warnings: Vec<String>,
 }
 
 /// The framing window the arguments ask for, checked.
@@ -74,6 +78,9 @@ pub struct ImportSettings {
     /// alignment-pose cards, cards with no gesture); without it they are
     /// refused before anything is written.
     pub all_cards: bool,
+    /// Take a gesture-node from these cards where an earlier card supplied
+    /// it ([`Store::commit_log_replacing`]); without it such a card fails.
+    pub replace: bool,
 }
 
 impl Default for ImportSettings {
@@ -82,6 +89,7 @@ impl Default for ImportSettings {
             framing: FramingParams::default(),
             gesture_type: GestureType::Pitch,
             all_cards: false,
+            replace: false,
         }
     }
 }
@@ -124,7 +132,7 @@ pub fn import_files(
     check_cards(&prepared, settings.all_cards)?;
     // the cards come from memory and nothing is read back but their
     // session's gestures, on this connection: each page is written once
-    store.alone(|store| commit_files(store, session, &prepared, settings.gesture_type, progress))
+    store.alone(|store| commit_files(store, session, &prepared, settings, progress))
 }
 
 /// Decodes and frames every file, on every core; fails if any file cannot
@@ -148,29 +156,55 @@ pub fn prepare_files(files: &[PathBuf], params: &FramingParams) -> Result<Vec<Pr
         .collect()
 }
 
+/// A word on each node of a card the session does not place: its samples
+/// are stored, but no fusion of the session reads them.
+fn unplaced(log: &PreparedLog, placed: &[u8], session: SessionId) -> Vec<String> {
+    log.account
+        .nodes
+        .keys()
+        .filter(|n| !placed.contains(n))
+        .map(|n| {
+            format!(
+                "node {n} is not placed in session {session}: its samples are stored, but no fusion uses them (see `inkine session add --help`)"
+            )
+        })
+        .collect()
+}
+
 /// Writes prepared files into `session`, each in its own transaction, in
 /// order; one result per file.
 pub fn commit_files(
     store: &mut Store,
     session: SessionId,
     prepared: &[PreparedLog],
-    gesture_type: GestureType,
+    settings: &ImportSettings,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Vec<FileResult>> {
     let total: u64 = prepared.iter().map(|p| p.rows()).sum();
+    let placed: Vec<u8> = store
+        .session(session)?
+        .info
+        .placement
+        .nodes()
+        .iter()
+        .map(|&(_, n)| n)
+        .collect();
+    let gesture_type = settings.gesture_type;
     // the import writer checks its parents: no per-row checks in between
     store.bulk(|store| {
         let mut results = Vec::new();
         let mut done_before = 0;
         for log in prepared {
-            let outcome = store
-                .commit_log(session, log, gesture_type, &mut |n| {
-                    progress(done_before + n, total)
-                })
-                .map_err(|source| PipelineError::Card {
-                    file: log.file_name.clone(),
-                    source,
-                })?;
+            let mut report = |n| progress(done_before + n, total);
+            let outcome = if settings.replace {
+                store.commit_log_replacing(session, log, gesture_type, &mut report)
+            } else {
+                store.commit_log(session, log, gesture_type, &mut report)
+            };
+            let outcome = outcome.map_err(|source| PipelineError::Card {
+                file: log.file_name.clone(),
+                source,
+            })?;
             done_before += log.rows();
             progress(done_before, total);
             results.push(match outcome {
@@ -184,6 +218,8 @@ pub fn commit_files(
                     samples_outside_gestures: log.samples_outside_gestures,
                     blocks_lost: log.account.blocks_lost(),
                     damage: damage(log),
+                    replaced: s.replaced,
+                    warnings: unplaced(log, &placed, session),
                 },
                 ImportOutcome::AlreadyImported(r) => FileResult {
                     file: log.file_name.clone(),
@@ -195,6 +231,8 @@ pub fn commit_files(
                     samples_outside_gestures: 0,
                     blocks_lost: 0,
                     damage: Vec::new(),
+                    replaced: Vec::new(),
+                    warnings: Vec::new(),
                 },
             });
         }

@@ -104,7 +104,6 @@ pub fn process_session(
     let session = store.session(session)?;
     let prepared = prepare_files(files, &settings.framing)?;
     check_cards(&prepared, settings.all_cards)?;
-    let gesture_type = settings.gesture_type;
     let mut reader = store.reader()?;
     let work = plan(store, reader.is_some(), &session, &prepared)?;
     let reads = work
@@ -154,10 +153,9 @@ pub fn process_session(
             });
             // the writers check their parents: no per-row checks in between
             store.bulk(move |store| {
-                let imports =
-                    commit_files(store, session.id, prepared, gesture_type, &mut |d, t| {
-                        progress(Stage::Import, d, t)
-                    })?;
+                let imports = commit_files(store, session.id, prepared, settings, &mut |d, t| {
+                    progress(Stage::Import, d, t)
+                })?;
                 let gestures: BTreeMap<u32, Gesture> = store
                     .gestures(session.id)?
                     .into_iter()

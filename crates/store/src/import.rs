@@ -144,6 +144,9 @@ pub struct ImportSummary {
     pub gestures_new: u64,
     /// Sample rows written.
     pub samples_stored: u64,
+    /// The earlier files whose samples of some gesture-node this one
+    /// replaced ([`Store::commit_log_replacing`]).
+    pub replaced: Vec<String>,
 }
 
 /// Decodes and frames the log at `path`.
@@ -491,7 +494,24 @@ impl Store {
         // every parent is checked (session, nodes) or written (gestures,
         // GESTURE_NODE) before the rows that refer to it
         with_parents_checked(self, |store| {
-            store.commit_log_checked(session, log, gesture_type, progress)
+            store.commit_log_checked(session, log, gesture_type, false, progress)
+        })
+    }
+
+    /// [`Store::commit_log`], where a gesture-node another file already
+    /// supplied is taken from this one instead (a good copy of a card that
+    /// was imported damaged): the earlier samples of that gesture-node and
+    /// what was calibrated from them are deleted, and the earlier import
+    /// keeps its record, naming this one as the import that replaced them.
+    pub fn commit_log_replacing(
+        &mut self,
+        session: SessionId,
+        log: &PreparedLog,
+        gesture_type: GestureType,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<ImportOutcome> {
+        with_parents_checked(self, |store| {
+            store.commit_log_checked(session, log, gesture_type, true, progress)
         })
     }
 
@@ -501,6 +521,7 @@ impl Store {
         session: SessionId,
         log: &PreparedLog,
         gesture_type: GestureType,
+        replace: bool,
         progress: &mut dyn FnMut(u64),
     ) -> Result<ImportOutcome> {
         let tx = self
@@ -542,6 +563,7 @@ impl Store {
         )?;
         let import = ImportId(tx.last_insert_rowid());
         let mut gestures_new = 0;
+        let mut replaced = Vec::new();
         // written once every gesture has its id, in key order so the import
         // appends: a gesture new to the database gets the next id, above
         // those of the file's later gestures that other cards stored already
@@ -576,21 +598,59 @@ impl Store {
                 }
             };
             for (&node, samples) in &g.nodes {
-                let other: Option<String> = tx
+                let other: Option<(String, i64)> = tx
                     .query_row(
-                        "SELECT f.FILE_NAME FROM GESTURE_NODE g JOIN IMPORTED_FILE f USING (IMPORT_ID)
+                        "SELECT f.FILE_NAME, f.IMPORT_ID FROM GESTURE_NODE g
+                         JOIN IMPORTED_FILE f USING (IMPORT_ID)
                          WHERE g.PLAYER_GESTURES_SEQ_ID = ?1 AND g.NODE_ID = ?2",
                         params![gesture, node],
-                        |r| r.get(0),
+                        |r| Ok((r.get(0)?, r.get(1)?)),
                     )
                     .optional()?;
-                if let Some(other_file) = other {
-                    return Err(StoreError::Overlap {
-                        path: PathBuf::from(&log.file_name),
-                        node,
-                        gesture_number: g.number,
-                        other_file,
-                    });
+                if let Some((other_file, other_import)) = other {
+                    if replace {
+                        // the foreign keys are off in a bulk job: every child by hand
+                        for table in [
+                            "RAW_GESTURE_DATA",
+                            "RAW_LOW_GESTURE_DATA",
+                            "RAW_COMPASS_GESTURE_DATA",
+                            "RAW_MAG_GESTURE_DATA",
+                        ] {
+                            tx.execute(
+                                &format!(
+                                    "DELETE FROM {table} WHERE IMPORT_ID = ?1
+                                     AND PLAYER_GESTURES_SEQ_ID = ?2 AND NODE_ID = ?3"
+                                ),
+                                params![other_import, gesture, node],
+                            )?;
+                        }
+                        for table in ["CALIB_GESTURE_DATA", "CALIB_LOW_GESTURE_DATA"] {
+                            tx.execute(
+                                &format!(
+                                    "DELETE FROM {table}
+                                     WHERE PLAYER_GESTURES_SEQ_ID = ?1 AND NODE_ID = ?2"
+                                ),
+                                params![gesture, node],
+                            )?;
+                        }
+                        tx.execute(
+                            "DELETE FROM GESTURE_NODE WHERE PLAYER_GESTURES_SEQ_ID = ?1
+                             AND NODE_ID = ?2 AND IMPORT_ID = ?3",
+                            params![gesture, node, other_import],
+                        )?;
+                        tx.execute(
+                            "UPDATE IMPORTED_FILE SET REPLACED_BY_IMPORT_ID = ?2 WHERE IMPORT_ID = ?1",
+                            params![other_import, import.0],
+                        )?;
+                        replaced.push(other_file);
+                    } else {
+                        return Err(StoreError::Overlap {
+                            path: PathBuf::from(&log.file_name),
+                            node,
+                            gesture_number: g.number,
+                            other_file,
+                        });
+                    }
                 }
                 tx.execute(
                     "INSERT INTO GESTURE_NODE (PLAYER_GESTURES_SEQ_ID, NODE_ID, IMPORT_ID,
@@ -628,6 +688,11 @@ impl Store {
             gestures_framed: log.gestures.len() as u64,
             gestures_new,
             samples_stored: written,
+            replaced: {
+                replaced.sort();
+                replaced.dedup();
+                replaced
+            },
         }))
     }
 }

@@ -97,7 +97,8 @@ fn existing(path: &Path, flags: rusqlite::OpenFlags) -> Result<Connection> {
     if !meta.is_file() || meta.len() == 0 {
         return Err(not_inkine());
     }
-    let conn = Connection::open_with_flags(path, flags | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX)?;
+    let conn =
+        Connection::open_with_flags(path, flags | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX)?;
     conn.busy_timeout(BUSY_TIMEOUT)?;
     let found = version_of(&conn).map_err(|_| not_inkine())?;
     if found == 0 {
@@ -514,11 +515,16 @@ mod tests {
         let path = dir.path().join("future.db");
         {
             let conn = Connection::open(&path).unwrap();
-            conn.execute_batch("PRAGMA journal_mode = WAL; CREATE TABLE T (A); PRAGMA user_version = 99;")
-                .unwrap();
+            conn.execute_batch(
+                "PRAGMA journal_mode = WAL; CREATE TABLE T (A); PRAGMA user_version = 99;",
+            )
+            .unwrap();
         }
         let before = std::fs::read(&path).unwrap();
-        assert!(matches!(Store::open(&path), Err(StoreError::SchemaTooNew { found: 99, .. })));
+        assert!(matches!(
+            Store::open(&path),
+            Err(StoreError::SchemaTooNew { found: 99, .. })
+        ));
         assert!(matches!(
             Store::open_existing(&path),
             Err(StoreError::SchemaTooNew { found: 99, .. })
@@ -535,8 +541,14 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let empty = dir.path().join("empty.db");
         std::fs::write(&empty, b"").unwrap();
-        assert!(matches!(Store::open_existing(&empty), Err(StoreError::NotADatabase { .. })));
-        assert!(matches!(Store::open_read_only(&empty), Err(StoreError::NotADatabase { .. })));
+        assert!(matches!(
+            Store::open_existing(&empty),
+            Err(StoreError::NotADatabase { .. })
+        ));
+        assert!(matches!(
+            Store::open_read_only(&empty),
+            Err(StoreError::NotADatabase { .. })
+        ));
         assert_eq!(std::fs::metadata(&empty).unwrap().len(), 0, "left empty");
         let missing = dir.path().join("missing.db");
         assert!(Store::open_existing(&missing).is_err());
@@ -544,8 +556,17 @@ mod tests {
         // an older schema is migrated by a writer, and refused by a reader
         let old = dir.path().join("v8.db");
         drop(Store::setup(Connection::open(&old).unwrap(), 8).unwrap());
-        assert!(matches!(Store::open_read_only(&old), Err(StoreError::SchemaTooOld { found: 8, .. })));
-        assert_eq!(Store::open_existing(&old).unwrap().schema_version().unwrap(), schema::SCHEMA_VERSION);
+        assert!(matches!(
+            Store::open_read_only(&old),
+            Err(StoreError::SchemaTooOld { found: 8, .. })
+        ));
+        assert_eq!(
+            Store::open_existing(&old)
+                .unwrap()
+                .schema_version()
+                .unwrap(),
+            schema::SCHEMA_VERSION
+        );
     }
 
     #[test]
@@ -556,17 +577,24 @@ mod tests {
         let mut writer = Store::open_existing(&path).unwrap();
         writer
             .alone(|w| -> Result<()> {
-                w.conn
-                    .execute_batch("BEGIN IMMEDIATE; INSERT INTO NODE_DATA (NODE_ID) VALUES (1);")?;
+                w.conn.execute_batch(
+                    "BEGIN IMMEDIATE; INSERT INTO NODE_DATA (NODE_ID) VALUES (1);",
+                )?;
                 // what `stats` opens while an import writes a card
                 let reader = Store::open_read_only(&path)?;
-                assert!(reader.nodes()?.is_empty(), "the import's card is not committed yet");
+                assert!(
+                    reader.nodes()?.is_empty(),
+                    "the import's card is not committed yet"
+                );
                 drop(reader);
                 w.conn.execute_batch("COMMIT")?;
                 Ok(())
             })
             .unwrap();
-        assert_eq!(Store::open_read_only(&path).unwrap().nodes().unwrap().len(), 1);
+        assert_eq!(
+            Store::open_read_only(&path).unwrap().nodes().unwrap().len(),
+            1
+        );
     }
 
     #[test]

@@ -567,6 +567,8 @@ pub struct ImportRecord {
     pub samples_stored: u64,
     /// Samples outside every gesture (not stored, as in the thesis).
     pub samples_outside_gestures: u64,
+    /// The later import that replaced some of its samples (`import --replace`).
+    pub replaced_by: Option<ImportId>,
 }
 
 #[cfg(test)]

@@ -549,7 +549,9 @@ ALTER TABLE RAW_MAG_GESTURE_DATA_V8 RENAME TO RAW_MAG_GESTURE_DATA;
 /// `calibrate`, `fuse` or `process` run: its inputs, mode, settings and the
 /// software version, and every stored result names the run that made it
 /// (`SWING_METADATA.RUN_ID`, `GESTURE_NODE.CALIB_RUN_ID`). `QUALITY_FLAG`
-/// keeps the plausibility flags of results and inputs.
+/// keeps the plausibility flags of results and inputs. An import whose
+/// samples a later card replaced (`import --replace`) keeps its record,
+/// naming the import that replaced them (`IMPORTED_FILE.REPLACED_BY_IMPORT_ID`).
 ///
 /// A v8 database's calibrations become versions of unknown source, and the
 /// results it holds the results of one run per session marked as of unknown
@@ -605,6 +607,7 @@ CREATE TABLE RUN (
 CREATE INDEX RUN_BY_SESSION ON RUN (SESSION_ID, RUN_ID);
 
 ALTER TABLE SWING_METADATA ADD COLUMN RUN_ID INTEGER REFERENCES RUN;
+ALTER TABLE IMPORTED_FILE ADD COLUMN REPLACED_BY_IMPORT_ID INTEGER REFERENCES IMPORTED_FILE;
 ALTER TABLE GESTURE_NODE ADD COLUMN CALIB_RUN_ID INTEGER REFERENCES RUN;
 
 CREATE TABLE QUALITY_FLAG (

@@ -89,7 +89,8 @@ fn session_from_row(r: &Row<'_>) -> rusqlite::Result<Session> {
 
 const SELECT_IMPORT: &str = "SELECT IMPORT_ID, PLAYER_SESSIONS_SEQ_ID, FILE_NAME, FILE_SHA256,
     FILE_BYTES, IMPORTED_AT, BLOCKS_READ, BLOCKS_LOST, RECORDS_DECODED, RECORDS_LOST_ON_NODE,
-    CLOCK_ALIGNED, GESTURES_FRAMED, SAMPLES_STORED, SAMPLES_OUTSIDE_GESTURES FROM IMPORTED_FILE";
+    CLOCK_ALIGNED, GESTURES_FRAMED, SAMPLES_STORED, SAMPLES_OUTSIDE_GESTURES, REPLACED_BY_IMPORT_ID
+    FROM IMPORTED_FILE";
 
 fn import_from_row(r: &Row<'_>) -> rusqlite::Result<ImportRecord> {
     let u = |i: usize| -> rusqlite::Result<u64> { Ok(r.get::<_, i64>(i)? as u64) };
@@ -108,6 +109,7 @@ fn import_from_row(r: &Row<'_>) -> rusqlite::Result<ImportRecord> {
         gestures_framed: u(11)?,
         samples_stored: u(12)?,
         samples_outside_gestures: u(13)?,
+        replaced_by: r.get::<_, Option<i64>>(14)?.map(ImportId),
     })
 }
 
