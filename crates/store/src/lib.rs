@@ -628,22 +628,17 @@ mod tests {
                         CALIBRATED_AT = '2026-12-01T10:00:00Z' WHERE NODE_ID = 3;",
                 )
                 .unwrap();
-            let p = |value| physics::Peak { value, index: 1 };
-            let stats = physics::PitchStats {
-                mode: "direct".into(),
-                samples: 10,
-                max_external_rotation_rad: p(2.9),
-                peak_ir_velocity_rad_s: p(120.0),
-                peak_elbow_varus_n_m: p(99.5),
-                peak_shoulder_ir_n_m: p(90.0),
-                peak_distraction_n: p(900.0),
-                release_index: 5,
-                release_base_s: 0.5,
-                low_passed: None,
-            };
-            let mut store = store;
+            // as a v8 `fuse` wrote it
             store
-                .replace_physics(GestureId(9), &[], &stats, &[])
+                .conn
+                .execute_batch(
+                    "INSERT INTO SWING_METADATA (PLAYER_GESTURES_SEQ_ID, START_INDEX, END_INDEX,
+                        FUSION_MODE, SAMPLES, MAX_EXT_ROTATION_RAD, MAX_EXT_ROTATION_INDEX,
+                        PEAK_IR_VELOCITY_RAD_S, PEAK_IR_VELOCITY_INDEX, PEAK_ELBOW_VARUS_N_M,
+                        PEAK_ELBOW_VARUS_INDEX, PEAK_SHOULDER_IR_N_M, PEAK_SHOULDER_IR_INDEX,
+                        PEAK_DISTRACTION_N, PEAK_DISTRACTION_INDEX, RELEASE_INDEX, RELEASE_BASE_S)
+                     VALUES (9, 0, 9, 'direct', 10, 2.9, 1, 120, 1, 99.5, 1, 90, 1, 900, 1, 5, 0.5);",
+                )
                 .unwrap();
         }
         let store = Store::open(&path).unwrap();
