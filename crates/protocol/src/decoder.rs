@@ -19,6 +19,15 @@
 //! Two ways out, with the same blocks, checks and account: record values
 //! ([`LogDecoder::records`], [`LogDecoder::next_block`]), or, several times
 //! faster, each block's records in columns ([`LogDecoder::next_columns`]).
+//!
+//! Memory does not grow with the image: a run of blank sectors is held as
+//! one range, and a long stretch without any valid block (by default
+//! [`DEFAULT_MAX_BYTES_WITHOUT_BLOCK`], 64 MiB; see
+//! [`LogDecoder::max_bytes_without_block`]) ends the decoding, with the
+//! reason in [`LogAccount::stopped`]. A node writes its blocks to
+//! consecutive sectors (the sequence number is the sector index), so such a
+//! stretch is the unused rest of a raw card dump, or not a log at all
+//! (`/dev/zero`, `/dev/urandom`), never a gap inside a log.
 
 use crate::block::{
     BLOCK_LEN, BlockError, BlockHeader, MAGIC, RecordCursor, check_sector, is_blank, parse_block,
@@ -28,7 +37,15 @@ use crate::record::{Record, RecordKind};
 use crate::source::{BufSource, ReadSource, Source};
 use crate::time::unwrap_near;
 use std::collections::BTreeMap;
+use std::fmt;
 use std::io::{self, BufRead, Read};
+
+/// How many consecutive bytes without a delivered block (blank, damaged,
+/// not a block, or duplicates) the decoder reads before it stops: 64 MiB,
+/// 131 072 sectors. The firmware writes a session's blocks to consecutive
+/// sectors and never skips one, so real logs have no such gap; a raw dump of
+/// a card's unused space, or an endless source, does.
+pub const DEFAULT_MAX_BYTES_WITHOUT_BLOCK: u64 = 64 << 20;
 
 /// A record with the node that logged it and its unwrapped node time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -148,8 +165,45 @@ impl NodeAccount {
     }
 }
 
+/// Why the decoder stopped before the end of its source.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Stopped {
+    /// Where the stretch without a valid block began: just past the last
+    /// delivered block, or 0.
+    pub from_offset: u64,
+    /// Byte offset where reading stopped; nothing from here on was decoded.
+    pub offset: u64,
+    /// The limit that was reached ([`LogDecoder::max_bytes_without_block`]).
+    pub limit_bytes: u64,
+    /// Of the bytes since the last delivered block, those in blank sectors
+    /// (the rest were damaged, not blocks, or duplicates).
+    pub blank_bytes: u64,
+}
+
+impl fmt::Display for Stopped {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let run = self.offset - self.from_offset;
+        let what = if self.blank_bytes >= run {
+            "blank space"
+        } else if self.blank_bytes == 0 {
+            "undecodable data"
+        } else {
+            "blank space and undecodable data"
+        };
+        write!(
+            f,
+            "stopped reading at byte {}: {run} bytes of {what} since byte {} without a valid \
+             block (the limit is {} MiB); the rest of the source was not read",
+            self.offset,
+            self.from_offset,
+            self.limit_bytes as f64 / f64::from(1u32 << 20)
+        )
+    }
+}
+
 /// The decoder's account of an image: every byte is in a delivered block,
-/// in an issue, or in trailing blank space.
+/// in an issue, or in trailing blank space (up to [`LogAccount::stopped`],
+/// where the decoder stopped early).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct LogAccount {
     /// Bytes read from the image.
@@ -164,6 +218,10 @@ pub struct LogAccount {
     pub trailing_blank_bytes: u64,
     /// Per node.
     pub nodes: BTreeMap<u8, NodeAccount>,
+    /// Set when the decoder gave up before the end of its source, after too
+    /// long a stretch without a valid block; [`LogAccount::bytes_read`] then
+    /// counts the bytes decoded, not those read ahead.
+    pub stopped: Option<Stopped>,
 }
 
 impl LogAccount {
@@ -255,7 +313,14 @@ pub struct LogDecoder<S> {
     /// map search.
     nodes: Box<[NodeState; 256]>,
     account: LogAccount,
-    pending_blank: Vec<u64>,
+    /// The blank sectors since the last non-blank one, as one range
+    /// (offset, length): a blank run costs the same memory however long.
+    pending_blank: Option<(u64, u64)>,
+    /// The offset just past the last delivered block (0 before the first).
+    last_delivered_end: u64,
+    /// Blank bytes since the last delivered block, for [`Stopped`].
+    blank_since_delivered: u64,
+    max_bytes_without_block: u64,
     current: Option<CurrentBlock>,
     columns: Box<BlockColumns>,
     columns_place: BlockPlace,
@@ -431,7 +496,10 @@ impl<S: Source> LogDecoder<S> {
             offset: 0,
             nodes: Box::new(std::array::from_fn(|_| NodeState::default())),
             account: LogAccount::default(),
-            pending_blank: Vec::new(),
+            pending_blank: None,
+            last_delivered_end: 0,
+            blank_since_delivered: 0,
+            max_bytes_without_block: DEFAULT_MAX_BYTES_WITHOUT_BLOCK,
             current: None,
             columns: Box::default(),
             columns_place: BlockPlace {
@@ -447,6 +515,16 @@ impl<S: Source> LogDecoder<S> {
             },
             finished: false,
         }
+    }
+
+    /// Stops decoding once `bytes` consecutive bytes have gone by without a
+    /// delivered block (default [`DEFAULT_MAX_BYTES_WITHOUT_BLOCK`]), unless
+    /// the source ends there; the account then says so in
+    /// [`LogAccount::stopped`]. A gap between blocks must be shorter. `u64::MAX` reads to the end,
+    /// however long (not for endless sources such as `/dev/zero`).
+    pub fn max_bytes_without_block(mut self, bytes: u64) -> Self {
+        self.max_bytes_without_block = bytes;
+        self
     }
 
     /// The account so far (complete once the decoder returned `None`).
@@ -511,13 +589,10 @@ impl<S: Source> LogDecoder<S> {
 
     /// Blank sectors followed by a valid block were inside the log: lost.
     fn flush_blanks(&mut self) {
-        if self.pending_blank.is_empty() {
-            return;
-        }
-        for off in std::mem::take(&mut self.pending_blank) {
+        if let Some((offset, len)) = self.pending_blank.take() {
             self.add_issue(BlockIssue {
-                offset: off,
-                len: BLOCK_LEN as u64,
+                offset,
+                len,
                 node: None,
                 sequence: None,
                 problem: BlockProblem::Blank,
@@ -525,11 +600,34 @@ impl<S: Source> LogDecoder<S> {
         }
     }
 
-    /// Skips a bad region up to the next magic; returns bytes skipped.
+    /// One more blank sector at the current offset.
+    fn add_blank(&mut self) {
+        let sector = BLOCK_LEN as u64;
+        match &mut self.pending_blank {
+            // every non-blank sector flushes the run, so it is contiguous
+            Some((_, len)) => *len += sector,
+            None => self.pending_blank = Some((self.offset, sector)),
+        }
+        self.blank_since_delivered += sector;
+    }
+
+    /// Bytes the decoder may still skip before it gives up.
+    fn budget(&self) -> u64 {
+        let run = self.offset - self.last_delivered_end;
+        self.max_bytes_without_block.saturating_sub(run)
+    }
+
+    /// Skips a bad region up to the next magic, or until the budget is
+    /// spent (so that an endless source of garbage ends); returns bytes
+    /// skipped. Capped exactly, so that every source stops at the same byte.
     fn resync(&mut self) -> io::Result<u64> {
         self.consume(1);
         let mut skipped = 1u64;
         loop {
+            let left = self.budget();
+            if left == 0 {
+                return Ok(skipped);
+            }
             let hay = self.source.window(MAGIC.len())?;
             if let Some(i) = hay.windows(MAGIC.len()).position(|w| w == MAGIC) {
                 self.consume(i);
@@ -542,7 +640,8 @@ impl<S: Source> LogDecoder<S> {
                 return Ok(skipped + n as u64);
             }
             // a magic may start in the last bytes and end in the next window
-            let n = hay.len() - (MAGIC.len() - 1);
+            let n =
+                (hay.len() - (MAGIC.len() - 1)).min(usize::try_from(left).unwrap_or(usize::MAX));
             self.consume(n);
             skipped += n as u64;
         }
@@ -554,8 +653,9 @@ impl<S: Source> LogDecoder<S> {
             return;
         }
         self.finished = true;
-        self.account.trailing_blank_bytes += self.pending_blank.len() as u64 * BLOCK_LEN as u64;
-        self.pending_blank.clear();
+        if let Some((_, len)) = self.pending_blank.take() {
+            self.account.trailing_blank_bytes += len;
+        }
         for (node, acc) in &mut self.account.nodes {
             let state = &self.nodes[usize::from(*node)];
             if let (Some(first), Some(last)) = (acc.first_sequence, acc.last_sequence) {
@@ -564,9 +664,31 @@ impl<S: Source> LogDecoder<S> {
         }
     }
 
+    /// Gives up: too long without a block. What was pending is trailing.
+    fn stop(&mut self) {
+        self.account.stopped = Some(Stopped {
+            from_offset: self.last_delivered_end,
+            offset: self.offset,
+            limit_bytes: self.max_bytes_without_block,
+            blank_bytes: self.blank_since_delivered,
+        });
+        self.end_of_image();
+        // the source read ahead; the account covers what was decoded
+        self.account.bytes_read = self.offset;
+    }
+
     /// Moves to the next valid block; false at the end of the image.
     fn advance(&mut self, output: Output) -> io::Result<bool> {
+        if self.account.stopped.is_some() {
+            return Ok(false);
+        }
         loop {
+            // stop only where there is more to read: an image that ends
+            // exactly at the limit is complete
+            if self.budget() == 0 && !self.source.window(BLOCK_LEN)?.is_empty() {
+                self.stop();
+                return Ok(false);
+            }
             let window = self.source.window(BLOCK_LEN)?;
             let Some(sector) = window.first_chunk::<BLOCK_LEN>() else {
                 let avail = window.len();
@@ -681,11 +803,13 @@ impl<S: Source> LogDecoder<S> {
                     self.account.blocks_read += 1;
                     self.account.records_decoded += u64::from(header.record_count);
                     self.consume(BLOCK_LEN);
+                    self.last_delivered_end = self.offset;
+                    self.blank_since_delivered = 0;
                     self.account.bytes_read = self.source.bytes_read();
                     return Ok(true);
                 }
                 Err(BlockError::Blank) => {
-                    self.pending_blank.push(self.offset);
+                    self.add_blank();
                     self.consume(BLOCK_LEN);
                 }
                 Err(e) => {
@@ -784,5 +908,34 @@ mod tests {
         assert_eq!(s.ranges.len(), 3);
         assert!(s.insert(u32::MAX));
         assert!(s.contains(u32::MAX));
+    }
+
+    /// Zeros, then a read error: the decoder stops with its state as it was.
+    struct ZerosThenError(usize);
+
+    impl Read for ZerosThenError {
+        fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+            if self.0 == 0 {
+                return Err(io::Error::other("the end of the test"));
+            }
+            let n = buf.len().min(self.0);
+            buf[..n].fill(0);
+            self.0 -= n;
+            Ok(n)
+        }
+    }
+
+    #[test]
+    fn a_blank_run_is_one_range_however_long() {
+        let sectors = 3000u64;
+        let len = sectors * BLOCK_LEN as u64;
+        let mut dec = LogDecoder::new(ZerosThenError(len as usize));
+        assert!(dec.next_block().is_err());
+        // (the chunk the error cut short is not decoded)
+        assert!(dec.offset > len / 2, "{}", dec.offset);
+        // constant memory for the run: one (offset, length) pair
+        assert_eq!(dec.pending_blank, Some((0, dec.offset)));
+        assert_eq!(dec.blank_since_delivered, dec.offset);
+        assert!(dec.account.issues.is_empty());
     }
 }

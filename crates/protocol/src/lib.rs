@@ -118,8 +118,8 @@ pub use time::{ClockFit, ClockMap, Unwrapper16, unwrap_near};
 pub use align::{Aligner, Alignment, NodeClock};
 #[cfg(feature = "std")]
 pub use decoder::{
-    BlockIssue, BlockProblem, ColumnBlock, DecodedBlock, LogAccount, LogDecoder, NodeAccount,
-    TimedRecord, decode_all,
+    BlockIssue, BlockProblem, ColumnBlock, DEFAULT_MAX_BYTES_WITHOUT_BLOCK, DecodedBlock,
+    LogAccount, LogDecoder, NodeAccount, Stopped, TimedRecord, decode_all,
 };
 #[cfg(feature = "std")]
 pub use source::{BufSource, ReadSource, Source};

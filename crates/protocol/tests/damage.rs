@@ -259,3 +259,113 @@ proptest! {
         assert_bytes_accounted(&acc);
     }
 }
+
+/// An endless source of one byte pattern, like `/dev/zero` or `/dev/urandom`.
+struct Endless {
+    /// The xorshift state, or 0 for zeros.
+    state: u64,
+}
+
+impl std::io::Read for Endless {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        for b in buf.iter_mut() {
+            if self.state != 0 {
+                self.state ^= self.state << 13;
+                self.state ^= self.state >> 7;
+                self.state ^= self.state << 17;
+            }
+            *b = (self.state >> 32) as u8;
+        }
+        Ok(buf.len())
+    }
+}
+
+#[test]
+fn endless_zeros_stop_at_the_documented_limit() {
+    let acc = LogDecoder::new(Endless { state: 0 }).finish().unwrap();
+    let limit = inkine_protocol::DEFAULT_MAX_BYTES_WITHOUT_BLOCK;
+    assert_eq!(limit, 64 << 20);
+    let stopped = acc.stopped.expect("stopped");
+    assert_eq!((stopped.from_offset, stopped.offset), (0, limit));
+    assert_eq!(stopped.blank_bytes, limit);
+    assert!(stopped.to_string().contains("blank space"), "{stopped}");
+    assert_eq!(acc.trailing_blank_bytes, limit);
+    assert_eq!(acc.bytes_read, limit);
+    assert!(acc.issues.is_empty());
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn a_log_followed_by_endless_zeros_is_read_whole_then_stops() {
+    let (img, blocks) = image(10);
+    let limit = 1 << 20;
+    let zeros = std::io::Read::chain(&img[..], Endless { state: 0 });
+    let mut dec = LogDecoder::new(zeros).max_bytes_without_block(limit);
+    let records: Vec<TimedRecord> = dec.records().collect::<std::io::Result<_>>().unwrap();
+    assert_eq!(plain(&records), records_of(&blocks, 0..10));
+    let acc = dec.finish().unwrap();
+    let stopped = acc.stopped.expect("stopped");
+    let end = 10 * BLOCK_LEN as u64;
+    assert_eq!((stopped.from_offset, stopped.offset), (end, end + limit));
+    assert_eq!(acc.trailing_blank_bytes, limit);
+    assert_eq!(acc.blocks_read, 10);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn endless_garbage_stops_at_the_limit_on_both_paths() {
+    let limit = 4 << 20;
+    let acc = LogDecoder::new(Endless {
+        state: 0x9E37_79B9_7F4A_7C15,
+    })
+    .max_bytes_without_block(limit)
+    .finish()
+    .unwrap();
+    let stopped = acc.stopped.expect("stopped");
+    assert_eq!(stopped.offset, limit);
+    assert_eq!(stopped.blank_bytes, 0);
+    assert!(stopped.to_string().contains("undecodable"), "{stopped}");
+    assert_eq!(acc.blocks_read, 0);
+    assert_eq!(acc.bytes_read, limit);
+    assert_bytes_accounted(&acc);
+    // the same bytes through BufRead in odd slices stop at the same byte
+    let buffered = std::io::BufReader::with_capacity(
+        61,
+        Endless {
+            state: 0x9E37_79B9_7F4A_7C15,
+        },
+    );
+    let again = LogDecoder::from_buf_read(buffered)
+        .max_bytes_without_block(limit)
+        .finish()
+        .unwrap();
+    assert_eq!(again, acc);
+}
+
+#[test]
+fn blank_space_up_to_the_limit_is_read_through() {
+    // a gap a sector short of the limit between blocks, and a log that
+    // ends in exactly the limit of blank space: neither stops the decoder
+    let (img, _) = image(4);
+    let limit = 64 * BLOCK_LEN as u64;
+    let gap = vec![0u8; limit as usize - BLOCK_LEN];
+    let tail = vec![0u8; limit as usize];
+    let bytes = [&img[..2 * BLOCK_LEN], &gap, &img[2 * BLOCK_LEN..], &tail].concat();
+    let mut dec = LogDecoder::new(&bytes[..]).max_bytes_without_block(limit);
+    while dec.next_columns().unwrap().is_some() {}
+    let acc = dec.finish().unwrap();
+    assert_eq!(acc.stopped, None);
+    assert_eq!(acc.blocks_read, 4);
+    assert_eq!(acc.issues.len(), 1, "one range for the whole gap");
+    assert_eq!(acc.issues[0].len, gap.len() as u64);
+    assert_eq!(acc.trailing_blank_bytes, limit);
+    assert_bytes_accounted(&acc);
+    // a gap as long as the limit, and the later blocks are not read
+    let acc = LogDecoder::new(&bytes[..])
+        .max_bytes_without_block(gap.len() as u64)
+        .finish()
+        .unwrap();
+    assert_eq!(acc.blocks_read, 2);
+    assert!(acc.stopped.is_some());
+    assert_bytes_accounted(&acc);
+}
