@@ -63,6 +63,15 @@ pub(crate) fn print_result(r: &FileResult) {
             r.samples_outside_gestures,
             r.blocks_lost
         );
+        // only when there are any, so that a clean card's line stays one line
+        if r.blocks_duplicate > 0 || r.blocks_garbage > 0 {
+            say!(
+                "  {}: {} duplicate blocks dropped (nothing lost), {} sectors of damaged or foreign data",
+                r.file,
+                r.blocks_duplicate,
+                r.blocks_garbage
+            );
+        }
         // the damage, where it is: kept short for a badly damaged card
         for d in r.damage.iter().take(MAX_DAMAGE_LINES) {
             say!("  {}: lost {d}", r.file);

@@ -49,9 +49,18 @@ struct Report {
     file: String,
     bytes_read: u64,
     blocks_read: u64,
+    /// Missing by sequence number.
     blocks_lost: u64,
+    /// Second copies dropped; nothing lost.
+    blocks_duplicate: u64,
+    /// Sectors of bytes neither a block nor blank.
+    blocks_garbage: u64,
     records_decoded: u64,
     trailing_blank_bytes: u64,
+    /// Why the decoder stopped before the end of the file, if it did.
+    stopped: Option<String>,
+    /// Sectors not delivered, by reason (the name predates the sequence
+    /// count of `blocks_lost` and is kept for the JSON's readers).
     lost_blocks_by_reason: BTreeMap<String, u64>,
     issues: Vec<IssueReport>,
     nodes: Vec<NodeReport>,
@@ -150,8 +159,11 @@ pub fn run(a: &InspectArgs) -> anyhow::Result<()> {
         bytes_read: account.bytes_read,
         blocks_read: account.blocks_read,
         blocks_lost: account.blocks_lost(),
+        blocks_duplicate: account.blocks_duplicate(),
+        blocks_garbage: account.blocks_garbage(),
         records_decoded: account.records_decoded,
         trailing_blank_bytes: account.trailing_blank_bytes,
+        stopped: account.stopped.map(|s| s.to_string()),
         lost_blocks_by_reason: account
             .lost_by_problem()
             .into_iter()
@@ -188,10 +200,20 @@ fn print(r: &Report, all_issues: bool) {
         r.records_decoded,
         r.trailing_blank_bytes
     );
+    if r.blocks_duplicate > 0 || r.blocks_garbage > 0 {
+        say!(
+            "{} duplicate blocks dropped (nothing lost), {} sectors of damaged or foreign data",
+            r.blocks_duplicate,
+            r.blocks_garbage
+        );
+    }
+    if let Some(why) = &r.stopped {
+        say!("{why}");
+    }
     if r.lost_blocks_by_reason.is_empty() {
         say!("no block lost");
     } else {
-        say!("blocks lost, by reason:");
+        say!("sectors not delivered, by reason:");
         for (why, n) in &r.lost_blocks_by_reason {
             say!("  {why:<20} {n}");
         }

@@ -2,6 +2,7 @@
 //! the database writes them one transaction per file.
 
 use crate::error::{PipelineError, Result};
+use inkine_protocol::BlockProblem;
 use inkine_store::{
     FramingParams, GestureType, ImportOutcome, PreparedLog, SessionId, Store, prepare_log,
 };
@@ -26,10 +27,14 @@ pub struct FileResult {
     pub samples_stored: u64,
     /// Samples outside every gesture (counted, not stored).
     pub samples_outside_gestures: u64,
-    /// Blocks whose records were lost (damaged, blank within the log, duplicate).
+    /// Blocks lost, by sequence number ([`inkine_protocol::LogAccount::blocks_lost`]).
     pub blocks_lost: u64,
+    /// Second copies of blocks already read, dropped (nothing lost).
+    pub blocks_duplicate: u64,
+    /// Sectors of bytes that were neither a block nor blank.
+    pub blocks_garbage: u64,
     /// The damaged regions, one line each (`byte OFFSET: PROBLEM`), when
-    /// blocks were lost.
+    /// blocks were lost; duplicates are only counted, as they lose nothing.
     pub damage: Vec<String>,
 }
 
@@ -51,7 +56,7 @@ fn damage(log: &PreparedLog) -> Vec<String> {
     log.account
         .issues
         .iter()
-        .filter(|i| !i.records_kept())
+        .filter(|i| !i.records_kept() && i.problem != BlockProblem::Duplicate)
         .map(|i| {
             format!(
                 "bytes {}..{}: {}",
@@ -183,6 +188,8 @@ pub fn commit_files(
                     samples_stored: s.samples_stored,
                     samples_outside_gestures: log.samples_outside_gestures,
                     blocks_lost: log.account.blocks_lost(),
+                    blocks_duplicate: log.account.blocks_duplicate(),
+                    blocks_garbage: log.account.blocks_garbage(),
                     damage: damage(log),
                 },
                 ImportOutcome::AlreadyImported(r) => FileResult {
@@ -194,6 +201,8 @@ pub fn commit_files(
                     samples_stored: 0,
                     samples_outside_gestures: 0,
                     blocks_lost: 0,
+                    blocks_duplicate: 0,
+                    blocks_garbage: 0,
                     damage: Vec::new(),
                 },
             });

@@ -90,6 +90,19 @@ impl BlockProblem {
         }
     }
 
+    /// Whether the region held bytes that are neither a valid block nor
+    /// blank space.
+    pub fn is_garbage(&self) -> bool {
+        match self {
+            Self::BadMagic
+            | Self::BadCrc
+            | Self::BadLayout
+            | Self::UnsupportedVersion(_)
+            | Self::Truncated => true,
+            Self::Blank | Self::Duplicate | Self::OutOfSequence => false,
+        }
+    }
+
     /// A short name for reports.
     pub fn name(&self) -> &'static str {
         match self {
@@ -225,16 +238,50 @@ pub struct LogAccount {
 }
 
 impl LogAccount {
-    /// Blocks whose records were lost (damaged, blank within the log, duplicate).
+    /// Blocks lost: the sequence numbers missing between each node's first
+    /// and last block (the sum of [`NodeAccount::missing_sequences`]), so
+    /// one per block whatever happened to it. Counting damaged regions
+    /// instead would count duplicates and data that was never a block, and
+    /// undercount torn blocks whose regions merge. A block lost before a
+    /// node's first or after its last surviving block leaves no trace in
+    /// the numbers; its sector is in [`LogAccount::blocks_garbage`].
+    /// Complete once the decoder has returned `None`.
     pub fn blocks_lost(&self) -> u64 {
+        self.nodes.values().map(|n| n.missing_sequences).sum()
+    }
+
+    /// Valid blocks dropped as second copies of a block already delivered:
+    /// no records lost.
+    pub fn blocks_duplicate(&self) -> u64 {
         self.issues
             .iter()
-            .filter(|i| !i.records_kept())
+            .filter(|i| i.problem == BlockProblem::Duplicate)
             .map(BlockIssue::blocks)
             .sum()
     }
 
-    /// Lost blocks per problem.
+    /// Bytes that were not a valid block and not blank: damaged blocks,
+    /// torn writes, foreign data, a truncated tail.
+    pub fn bytes_garbage(&self) -> u64 {
+        self.issues
+            .iter()
+            .filter(|i| i.problem.is_garbage())
+            .map(|i| i.len)
+            .sum()
+    }
+
+    /// [`LogAccount::bytes_garbage`] in sectors, each region rounded up: a
+    /// size, not a count of blocks lost (see [`LogAccount::blocks_lost`]).
+    pub fn blocks_garbage(&self) -> u64 {
+        self.issues
+            .iter()
+            .filter(|i| i.problem.is_garbage())
+            .map(BlockIssue::blocks)
+            .sum()
+    }
+
+    /// Sectors not delivered, per problem (each region rounded up to whole
+    /// sectors): where the damage is, not how many blocks were lost.
     pub fn lost_by_problem(&self) -> BTreeMap<BlockProblem, u64> {
         let mut out = BTreeMap::new();
         for i in self.issues.iter().filter(|i| !i.records_kept()) {

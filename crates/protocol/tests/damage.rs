@@ -369,3 +369,100 @@ fn blank_space_up_to_the_limit_is_read_through() {
     assert!(acc.stopped.is_some());
     assert_bytes_accounted(&acc);
 }
+
+#[test]
+fn duplicated_blocks_lose_nothing() {
+    // every one of blocks 100..200 written twice
+    let (img, blocks) = image(300);
+    let sector = |i: usize| &img[i * BLOCK_LEN..(i + 1) * BLOCK_LEN];
+    let mut dup = Vec::new();
+    for i in 0..300 {
+        dup.extend_from_slice(sector(i));
+        if (100..200).contains(&i) {
+            dup.extend_from_slice(sector(i));
+        }
+    }
+    let (recs, acc) = decode(&dup);
+    assert_eq!(plain(&recs), records_of(&blocks, 0..300));
+    assert_eq!(acc.blocks_lost(), 0);
+    assert_eq!(acc.blocks_duplicate(), 100);
+    assert_eq!(acc.blocks_garbage(), 0);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn torn_blocks_are_counted_one_each_even_side_by_side() {
+    // 1000 of 3000 blocks torn (the write cut short: the rest of the sector
+    // missing from the image, the next block following at once), chosen
+    // pseudo-randomly so that many are adjacent; never the first or last
+    let n = 3000;
+    let (img, blocks) = image(n);
+    let mut torn = std::collections::BTreeSet::new();
+    let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+    while torn.len() < 1000 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        torn.insert(1 + (x % (n as u64 - 2)) as usize);
+    }
+    let mut out = Vec::new();
+    for i in 0..n {
+        let sector = &img[i * BLOCK_LEN..(i + 1) * BLOCK_LEN];
+        if torn.contains(&i) {
+            // cut somewhere past the header, so the magic is intact
+            let cut = 16 + (i * 7919) % (BLOCK_LEN - 32);
+            out.extend_from_slice(&sector[..cut]);
+        } else {
+            out.extend_from_slice(sector);
+        }
+    }
+    let (recs, acc) = decode(&out);
+    assert_eq!(
+        plain(&recs),
+        records_of(&blocks, (0..n).filter(|i| !torn.contains(i)))
+    );
+    assert_eq!(acc.blocks_lost(), 1000);
+    assert_eq!(acc.nodes[&7].missing_sequences, 1000);
+    assert_eq!(acc.blocks_duplicate(), 0);
+    assert!(acc.blocks_garbage() > 0);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn corrupted_blocks_are_lost_one_each() {
+    // 1000 of 3000 blocks with a flipped bit, many of them adjacent
+    let n = 3000;
+    let (mut img, blocks) = image(n);
+    let hit: Vec<usize> = (0..n).filter(|i| i % 3 != 0).take(1000).collect();
+    for &i in &hit {
+        img[i * BLOCK_LEN + 100] ^= 0x10;
+    }
+    let (recs, acc) = decode(&img);
+    assert_eq!(
+        plain(&recs),
+        records_of(&blocks, (0..n).filter(|i| !hit.contains(i)))
+    );
+    assert_eq!(acc.blocks_lost(), 1000);
+    assert_eq!(acc.blocks_garbage(), 1000);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn appended_garbage_loses_nothing_and_is_counted() {
+    let (img, blocks) = image(20);
+    let mut out = img.clone();
+    let mut x: u32 = 0x1234_5678;
+    out.extend((0..10_000).map(|_| {
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        (x >> 24) as u8
+    }));
+    let (recs, acc) = decode(&out);
+    assert_eq!(plain(&recs), records_of(&blocks, 0..20));
+    assert_eq!(acc.blocks_lost(), 0);
+    assert_eq!(acc.blocks_duplicate(), 0);
+    assert_eq!(acc.bytes_garbage(), 10_000);
+    assert_eq!(acc.blocks_garbage(), 20);
+    assert_bytes_accounted(&acc);
+}

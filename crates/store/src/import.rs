@@ -916,8 +916,10 @@ mod tests {
         let image = card();
         let params = FramingParams::default();
         let log = prepare_log_bytes("card.img", &image, &params).unwrap();
-        // the damaged block and the second copy of the repeated one
-        assert_eq!(log.account.blocks_lost(), 2, "{:?}", log.account.issues);
+        // the damaged block is lost; the second copy of the repeated one is
+        // dropped, but loses nothing
+        assert_eq!(log.account.blocks_lost(), 1, "{:?}", log.account.issues);
+        assert_eq!(log.account.blocks_duplicate(), 1);
         assert!(log.clock_aligned);
         let (want, want_outside) = framed_by_records(&image, &params);
         assert_eq!(log.gestures.len(), 5);
