@@ -2,7 +2,7 @@
 //! bars only when stderr is a terminal; and the one way output files are
 //! written, [`write_atomically`].
 //!
-//! Everything the commands print on standard output goes through [`say!`]: a
+//! Everything the commands print on standard output goes through `say!`: a
 //! reader that stops early (`inkine stats | head`) ends the command quietly,
 //! as any Unix filter does, instead of a panic.
 
@@ -18,7 +18,7 @@ macro_rules! say {
     };
 }
 
-/// One line on standard output ([`say!`]). The reader that closed the pipe
+/// One line on standard output (`say!`). The reader that closed the pipe
 /// asked for nothing more, and every database write before it is committed,
 /// so the process ends there; any other failure to print is a panic, as
 /// `println!`'s.

@@ -259,3 +259,210 @@ proptest! {
         assert_bytes_accounted(&acc);
     }
 }
+
+/// An endless source of one byte pattern, like `/dev/zero` or `/dev/urandom`.
+struct Endless {
+    /// The xorshift state, or 0 for zeros.
+    state: u64,
+}
+
+impl std::io::Read for Endless {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        for b in buf.iter_mut() {
+            if self.state != 0 {
+                self.state ^= self.state << 13;
+                self.state ^= self.state >> 7;
+                self.state ^= self.state << 17;
+            }
+            *b = (self.state >> 32) as u8;
+        }
+        Ok(buf.len())
+    }
+}
+
+#[test]
+fn endless_zeros_stop_at_the_documented_limit() {
+    let acc = LogDecoder::new(Endless { state: 0 }).finish().unwrap();
+    let limit = inkine_protocol::DEFAULT_MAX_BYTES_WITHOUT_BLOCK;
+    assert_eq!(limit, 64 << 20);
+    let stopped = acc.stopped.expect("stopped");
+    assert_eq!((stopped.from_offset, stopped.offset), (0, limit));
+    assert_eq!(stopped.blank_bytes, limit);
+    assert!(stopped.to_string().contains("blank space"), "{stopped}");
+    assert_eq!(acc.trailing_blank_bytes, limit);
+    assert_eq!(acc.bytes_read, limit);
+    assert!(acc.issues.is_empty());
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn a_log_followed_by_endless_zeros_is_read_whole_then_stops() {
+    let (img, blocks) = image(10);
+    let limit = 1 << 20;
+    let zeros = std::io::Read::chain(&img[..], Endless { state: 0 });
+    let mut dec = LogDecoder::new(zeros).max_bytes_without_block(limit);
+    let records: Vec<TimedRecord> = dec.records().collect::<std::io::Result<_>>().unwrap();
+    assert_eq!(plain(&records), records_of(&blocks, 0..10));
+    let acc = dec.finish().unwrap();
+    let stopped = acc.stopped.expect("stopped");
+    let end = 10 * BLOCK_LEN as u64;
+    assert_eq!((stopped.from_offset, stopped.offset), (end, end + limit));
+    assert_eq!(acc.trailing_blank_bytes, limit);
+    assert_eq!(acc.blocks_read, 10);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn endless_garbage_stops_at_the_limit_on_both_paths() {
+    let limit = 4 << 20;
+    let acc = LogDecoder::new(Endless {
+        state: 0x9E37_79B9_7F4A_7C15,
+    })
+    .max_bytes_without_block(limit)
+    .finish()
+    .unwrap();
+    let stopped = acc.stopped.expect("stopped");
+    assert_eq!(stopped.offset, limit);
+    assert_eq!(stopped.blank_bytes, 0);
+    assert!(stopped.to_string().contains("undecodable"), "{stopped}");
+    assert_eq!(acc.blocks_read, 0);
+    assert_eq!(acc.bytes_read, limit);
+    assert_bytes_accounted(&acc);
+    // the same bytes through BufRead in odd slices stop at the same byte
+    let buffered = std::io::BufReader::with_capacity(
+        61,
+        Endless {
+            state: 0x9E37_79B9_7F4A_7C15,
+        },
+    );
+    let again = LogDecoder::from_buf_read(buffered)
+        .max_bytes_without_block(limit)
+        .finish()
+        .unwrap();
+    assert_eq!(again, acc);
+}
+
+#[test]
+fn blank_space_up_to_the_limit_is_read_through() {
+    // a gap a sector short of the limit between blocks, and a log that
+    // ends in exactly the limit of blank space: neither stops the decoder
+    let (img, _) = image(4);
+    let limit = 64 * BLOCK_LEN as u64;
+    let gap = vec![0u8; limit as usize - BLOCK_LEN];
+    let tail = vec![0u8; limit as usize];
+    let bytes = [&img[..2 * BLOCK_LEN], &gap, &img[2 * BLOCK_LEN..], &tail].concat();
+    let mut dec = LogDecoder::new(&bytes[..]).max_bytes_without_block(limit);
+    while dec.next_columns().unwrap().is_some() {}
+    let acc = dec.finish().unwrap();
+    assert_eq!(acc.stopped, None);
+    assert_eq!(acc.blocks_read, 4);
+    assert_eq!(acc.issues.len(), 1, "one range for the whole gap");
+    assert_eq!(acc.issues[0].len, gap.len() as u64);
+    assert_eq!(acc.trailing_blank_bytes, limit);
+    assert_bytes_accounted(&acc);
+    // a gap as long as the limit, and the later blocks are not read
+    let acc = LogDecoder::new(&bytes[..])
+        .max_bytes_without_block(gap.len() as u64)
+        .finish()
+        .unwrap();
+    assert_eq!(acc.blocks_read, 2);
+    assert!(acc.stopped.is_some());
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn duplicated_blocks_lose_nothing() {
+    // every one of blocks 100..200 written twice
+    let (img, blocks) = image(300);
+    let sector = |i: usize| &img[i * BLOCK_LEN..(i + 1) * BLOCK_LEN];
+    let mut dup = Vec::new();
+    for i in 0..300 {
+        dup.extend_from_slice(sector(i));
+        if (100..200).contains(&i) {
+            dup.extend_from_slice(sector(i));
+        }
+    }
+    let (recs, acc) = decode(&dup);
+    assert_eq!(plain(&recs), records_of(&blocks, 0..300));
+    assert_eq!(acc.blocks_lost(), 0);
+    assert_eq!(acc.blocks_duplicate(), 100);
+    assert_eq!(acc.blocks_garbage(), 0);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn torn_blocks_are_counted_one_each_even_side_by_side() {
+    // 1000 of 3000 blocks torn (the write cut short: the rest of the sector
+    // missing from the image, the next block following at once), chosen
+    // pseudo-randomly so that many are adjacent; never the first or last
+    let n = 3000;
+    let (img, blocks) = image(n);
+    let mut torn = std::collections::BTreeSet::new();
+    let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+    while torn.len() < 1000 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        torn.insert(1 + (x % (n as u64 - 2)) as usize);
+    }
+    let mut out = Vec::new();
+    for i in 0..n {
+        let sector = &img[i * BLOCK_LEN..(i + 1) * BLOCK_LEN];
+        if torn.contains(&i) {
+            // cut somewhere past the header, so the magic is intact
+            let cut = 16 + (i * 7919) % (BLOCK_LEN - 32);
+            out.extend_from_slice(&sector[..cut]);
+        } else {
+            out.extend_from_slice(sector);
+        }
+    }
+    let (recs, acc) = decode(&out);
+    assert_eq!(
+        plain(&recs),
+        records_of(&blocks, (0..n).filter(|i| !torn.contains(i)))
+    );
+    assert_eq!(acc.blocks_lost(), 1000);
+    assert_eq!(acc.nodes[&7].missing_sequences, 1000);
+    assert_eq!(acc.blocks_duplicate(), 0);
+    assert!(acc.blocks_garbage() > 0);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn corrupted_blocks_are_lost_one_each() {
+    // 1000 of 3000 blocks with a flipped bit, many of them adjacent
+    let n = 3000;
+    let (mut img, blocks) = image(n);
+    let hit: Vec<usize> = (0..n).filter(|i| i % 3 != 0).take(1000).collect();
+    for &i in &hit {
+        img[i * BLOCK_LEN + 100] ^= 0x10;
+    }
+    let (recs, acc) = decode(&img);
+    assert_eq!(
+        plain(&recs),
+        records_of(&blocks, (0..n).filter(|i| !hit.contains(i)))
+    );
+    assert_eq!(acc.blocks_lost(), 1000);
+    assert_eq!(acc.blocks_garbage(), 1000);
+    assert_bytes_accounted(&acc);
+}
+
+#[test]
+fn appended_garbage_loses_nothing_and_is_counted() {
+    let (img, blocks) = image(20);
+    let mut out = img.clone();
+    let mut x: u32 = 0x1234_5678;
+    out.extend((0..10_000).map(|_| {
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        (x >> 24) as u8
+    }));
+    let (recs, acc) = decode(&out);
+    assert_eq!(plain(&recs), records_of(&blocks, 0..20));
+    assert_eq!(acc.blocks_lost(), 0);
+    assert_eq!(acc.blocks_duplicate(), 0);
+    assert_eq!(acc.bytes_garbage(), 10_000);
+    assert_eq!(acc.blocks_garbage(), 20);
+    assert_bytes_accounted(&acc);
+}
