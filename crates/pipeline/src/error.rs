@@ -37,8 +37,17 @@ pub enum PipelineError {
         refused: Vec<String>,
     },
     /// Framing parameters out of range.
-    #[error("the pre-roll must be ≥ 0 s and the maximum gesture length > 0 s")]
-    Framing,
+    #[error(
+        "pre-roll {pre_roll_s} s, maximum gesture length {max_len_s} s: the pre-roll must be in 0..={} s and the maximum length in (0, {}] s",
+        crate::import::MAX_PRE_ROLL_S,
+        crate::import::MAX_GESTURE_LEN_S
+    )]
+    Framing {
+        /// The pre-roll given, s.
+        pre_roll_s: f64,
+        /// The maximum gesture length given, s.
+        max_len_s: f64,
+    },
     /// A node has no calibration to use.
     #[error(
         "node {node} has no calibration (store one with `inkine node calibrate {node} --rig SHEET...` or `--model FILE`)"
@@ -46,6 +55,17 @@ pub enum PipelineError {
     NoCalibration {
         /// The node.
         node: u8,
+    },
+    /// A node of the cards being processed has no calibration.
+    #[error(
+        "node {node} ({}) has no calibration (store one with `inkine node calibrate {node} --rig SHEET...` or `--model FILE`)",
+        if cards.is_empty() { "on none of the cards given, placed in the session".to_string() } else { format!("on {}", cards.join(", ")) }
+    )]
+    NoCalibrationOnCards {
+        /// The node.
+        node: u8,
+        /// The cards given that carry its samples.
+        cards: Vec<String>,
     },
     /// A calibration model is not usable.
     #[error("calibration of node {node}")]

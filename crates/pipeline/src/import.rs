@@ -33,12 +33,26 @@ pub struct FileResult {
     pub damage: Vec<String>,
 }
 
+/// The longest pre-roll accepted, s: a gesture's lead-in is a second or
+/// two; a minute is already far more than any rest before a pitch.
+pub const MAX_PRE_ROLL_S: f64 = 60.0;
+
+/// The longest gesture window accepted, s: one day, more than any session.
+pub const MAX_GESTURE_LEN_S: f64 = 86_400.0;
+
 /// The framing window the arguments ask for, checked.
 pub fn framing_params(pre_roll_s: f64, max_len_s: f64) -> Result<FramingParams> {
-    let ok =
-        pre_roll_s.is_finite() && pre_roll_s >= 0.0 && max_len_s.is_finite() && max_len_s > 0.0;
+    // Both become integer milliseconds added to node times: bounded here so
+    // that an absurd value is refused with its range rather than saturated
+    // (the ranges refuse NaN and infinities too).
+    let ok = (0.0..=MAX_PRE_ROLL_S).contains(&pre_roll_s)
+        && max_len_s > 0.0
+        && max_len_s <= MAX_GESTURE_LEN_S;
     if !ok {
-        return Err(PipelineError::Framing);
+        return Err(PipelineError::Framing {
+            pre_roll_s,
+            max_len_s,
+        });
     }
     Ok(FramingParams {
         pre_roll_s,

@@ -61,12 +61,16 @@ pub fn windows(markers: &[Marker], params: &FramingParams) -> Vec<Window> {
     // a repeated radio event neither opens nor closes anything
     let mut seen = std::collections::BTreeSet::new();
     markers.retain(|m| m.gesture.is_none_or(|g| seen.insert(g)));
+    // `as` saturates (and maps NaN to 0), so an absurd length is at worst
+    // u64::MAX ms; the callers bound the parameters, this only must not wrap.
     let pre_ms = (params.pre_roll_s.max(0.0) * 1000.0).round() as u64;
     let max_ms = (params.max_len_s.max(0.0) * 1000.0).round() as u64;
     let mut out: Vec<Window> = Vec::new();
     for (i, m) in markers.iter().enumerate() {
         let Some(gesture) = m.gesture else { continue };
-        let mut end = m.node_time_ms + max_ms;
+        // node times come from the card: a wrapped sum would close the window
+        // before its marker and drop the gesture's samples silently
+        let mut end = m.node_time_ms.saturating_add(max_ms);
         if let Some(next) = markers.get(i + 1) {
             end = end.min(next.node_time_ms.saturating_sub(pre_ms).max(m.node_time_ms));
         }
@@ -132,6 +136,20 @@ mod tests {
         let w = windows(&[g(10_000, 4), other, g(10_001, 4)], &p);
         assert_eq!(w.len(), 1);
         assert_eq!(w[0].end_ms, 10_500);
+    }
+
+    #[test]
+    fn an_absurd_length_or_time_does_not_wrap() {
+        let p = FramingParams {
+            pre_roll_s: 0.5,
+            max_len_s: 1e300,
+        };
+        // the window runs to the next marker's pre-roll, not to a wrapped end
+        let w = windows(&[g(10_000, 1), g(90_000, 2)], &p);
+        assert_eq!((w[0].start_ms, w[0].end_ms), (9_500, 89_500));
+        assert_eq!((w[1].start_ms, w[1].end_ms), (89_500, u64::MAX));
+        let w = windows(&[g(u64::MAX - 10, 1)], &FramingParams::default());
+        assert_eq!(w[0].end_ms, u64::MAX);
     }
 
     proptest! {
