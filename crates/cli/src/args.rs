@@ -1,5 +1,9 @@
 //! The command line's grammar (clap derive): every subcommand, its options
 //! and the help text that explains it.
+//!
+//! Every numeric option takes `allow_negative_numbers`: `--mass-kg -5` then
+//! reaches the value's own check and its range message, instead of clap's
+//! "unexpected argument '-5'".
 
 use clap::{Args, Parser, Subcommand};
 use inkine_store::{GestureType, Hand, NodeFace, PlayerType};
@@ -186,7 +190,7 @@ pub enum PlotWhat {
 #[derive(Debug, Args)]
 pub struct PlotArgs {
     /// The gesture.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub gesture: i64,
     /// What to draw.
     #[arg(long, value_enum, default_value = "raw")]
@@ -218,7 +222,7 @@ pub struct PlotArgs {
 #[derive(Debug, Args)]
 pub struct EvalArgs {
     /// The fused gesture.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub gesture: i64,
     /// The truth CSV `inkine sim` wrote for it.
     #[arg(long)]
@@ -267,7 +271,7 @@ impl FusionModeArg {
 #[derive(Debug, Args)]
 pub struct FuseArgs {
     /// Only this session's gestures.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub session: Option<i64>,
     /// The fusion method.
     #[arg(long, value_enum, default_value = "direct")]
@@ -288,7 +292,7 @@ pub struct FuseArgs {
 #[derive(Debug, Args)]
 pub struct StatsArgs {
     /// Only this session.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub session: Option<i64>,
     /// Show a session's statistics even when its plausibility flags say its
     /// inputs (calibration, mounting, node placement) are wrong; without it
@@ -359,13 +363,13 @@ pub struct PlayerAdd {
     #[arg(long, value_parser = iso_date)]
     pub born: Option<String>,
     /// Age in years.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub age: Option<f64>,
     /// Standing height in metres.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub height_m: f64,
     /// Body mass in kilograms.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub mass_kg: f64,
     /// Batting hand: left or right.
     #[arg(long, default_value = "right")]
@@ -380,13 +384,13 @@ pub struct PlayerAdd {
     #[arg(long)]
     pub shoulder_surgery: bool,
     /// Forearm length (elbow to wrist), m. Give all three lengths or none.
-    #[arg(long, requires_all = ["upper_arm_m", "sternum_shoulder_m"])]
+    #[arg(allow_negative_numbers = true, long, requires_all = ["upper_arm_m", "sternum_shoulder_m"])]
     pub forearm_m: Option<f64>,
     /// Upper-arm length (shoulder to elbow), m.
-    #[arg(long, requires_all = ["forearm_m", "sternum_shoulder_m"])]
+    #[arg(allow_negative_numbers = true, long, requires_all = ["forearm_m", "sternum_shoulder_m"])]
     pub upper_arm_m: Option<f64>,
     /// Sternum to shoulder joint centre, m.
-    #[arg(long, requires_all = ["forearm_m", "upper_arm_m"])]
+    #[arg(allow_negative_numbers = true, long, requires_all = ["forearm_m", "upper_arm_m"])]
     pub sternum_shoulder_m: Option<f64>,
 }
 
@@ -420,7 +424,8 @@ pub enum SessionCommand {
 pub struct SessionAlign {
     /// The session.
     pub session: i64,
-    /// SD images of the alignment pose (one per node card).
+    /// SD images of the alignment pose (one per node card); each a regular
+    /// file of at most 4 GiB.
     #[arg(long, num_args = 1.., required = true)]
     pub pose: Vec<PathBuf>,
     /// Print JSON instead of text.
@@ -432,7 +437,7 @@ pub struct SessionAlign {
 #[derive(Debug, Args)]
 pub struct SessionList {
     /// Only this player's sessions.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub player: Option<i64>,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -443,7 +448,7 @@ pub struct SessionList {
 #[derive(Debug, Args)]
 pub struct SessionAdd {
     /// The player's id.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub player: i64,
     /// Session date, YYYY-MM-DD.
     #[arg(long, value_parser = iso_date)]
@@ -474,44 +479,44 @@ pub struct SessionAdd {
     pub waist_node: Option<u8>,
     /// Distance from the shoulder end of the upper arm to its node, m, along the bone
     /// from the shoulder joint centre.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dist_upper_arm_m: Option<f64>,
     /// Distance from the elbow end of the forearm to its node, m, along the bone from
     /// the elbow joint centre.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dist_forearm_m: Option<f64>,
     /// Distance from the wrist to the hand node, m, along the hand from the wrist joint
     /// centre.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dist_wrist_m: Option<f64>,
     /// Distance from the chest node to the waist node, m: the vertical one, standing
     /// (their heights above the floor subtracted).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dist_chest_waist_m: Option<f64>,
     /// Distance from the sternum to the chest node, m, down from the suprasternal notch;
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dist_sternum_m: Option<f64>,
     /// Bat length, m (batters).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub bat_length_m: Option<f64>,
     /// Distance from the bat tip to the bat node, m.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dist_bat_tip_m: Option<f64>,
     /// How far the hand node's accelerometer sits off the hand's long axis (the line
     /// from the wrist to the third knuckle), m.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub standoff_hand_m: Option<f64>,
     /// The forearm node's distance off the forearm's axis (elbow to wrist centre), m.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub standoff_forearm_m: Option<f64>,
     /// The upper-arm node's distance off the humerus' axis, m.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub standoff_upper_arm_m: Option<f64>,
     /// The chest node's distance in front of (or behind) the trunk's axis, m.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub standoff_chest_m: Option<f64>,
     /// The waist node's distance off the trunk's axis, m.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub standoff_waist_m: Option<f64>,
     /// Face of the hand the hand node is on, named palms forward: anterior, posterior
     /// (the back of the hand), lateral or medial. Unmeasured distances and faces
@@ -582,6 +587,13 @@ pub struct NodeCalibrateArgs {
     /// Rig step sheets (JSON), each naming its SD image: fit the model.
     #[arg(long, num_args = 1.., required_unless_present = "model", conflicts_with = "model")]
     pub rig: Vec<PathBuf>,
+    /// Read a sheet's image even when it lies outside the sheet's folder
+    /// (an absolute path, `..`, or a symbolic link leading out). Without it
+    /// such a sheet is refused, so that a sheet from elsewhere cannot make
+    /// the command read any file. Every image, sheet's or `session align`'s,
+    /// must be a regular file of at most 4 GiB.
+    #[arg(long, requires = "rig")]
+    pub allow_images_outside: bool,
     /// A known calibration model (JSON) to store as it is.
     #[arg(long)]
     pub model: Option<PathBuf>,
@@ -597,7 +609,7 @@ pub struct NodeCalibrateArgs {
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
     /// The session whose gestures to calibrate.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub session: i64,
     /// Use every node's latest calibration instead of the versions the
     /// session recorded when it was first calibrated, aligned or fused, and
@@ -653,7 +665,7 @@ pub struct InspectArgs {
 #[derive(Debug, Args)]
 pub struct ImportArgs {
     /// The session the cards belong to.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub session: i64,
     /// SD log images (one per node card, any order).
     #[arg(required = true)]
@@ -662,10 +674,10 @@ pub struct ImportArgs {
     #[arg(long, default_value = "pitch")]
     pub gesture_type: GestureType,
     /// Time kept before each new-gesture marker, s.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub pre_roll_s: f64,
     /// Longest gesture window after its marker, s.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     pub max_len_s: f64,
     /// Import every card, also those that are not a session's recording. Without
     /// it a card in which no gesture frames (a bench-rig or alignment-pose
@@ -709,10 +721,10 @@ pub struct SimArgs {
     #[arg(long, default_value = "pitch")]
     pub kind: String,
     /// Body mass, kg.
-    #[arg(long, default_value_t = 90.0)]
+    #[arg(long, default_value_t = 90.0, allow_negative_numbers = true)]
     pub mass_kg: f64,
     /// Height, m.
-    #[arg(long, default_value_t = 1.85)]
+    #[arg(long, default_value_t = 1.85, allow_negative_numbers = true)]
     pub height_m: f64,
     /// A left-handed athlete (the mirror image).
     #[arg(long)]
@@ -740,7 +752,7 @@ pub struct OrientArgs {
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Sample rate in Hz, when the file has no time column (or to ignore it).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// Name of the time column.
     #[arg(long)]
@@ -778,7 +790,7 @@ pub struct ExportArgs {
     #[arg(long, conflicts_with = "gesture")]
     pub table: Option<String>,
     /// A gesture to export.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub gesture: Option<i64>,
     /// Only this node of the gesture.
     #[arg(long, requires = "gesture")]

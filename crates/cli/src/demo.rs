@@ -134,6 +134,8 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             &NodeCalibrateArgs {
                 id: *node,
                 rig: sheets.clone(),
+                // the demo's own sheets, written beside their images
+                allow_images_outside: false,
                 model: None,
                 hw_rev: None,
                 json: false,

@@ -20,18 +20,83 @@ use inkine_protocol::{Record, TimedRecord, decode_all};
 use inkine_store::{SessionId, Source};
 use serde::Serialize;
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::io::Read;
+use std::path::{Component, Path, PathBuf};
 
 /// The pose is held still; its first half second is the node settling.
 const SETTLE_MS: u64 = 500;
 
-/// An SD image decoded.
+/// The largest SD image read, bytes (4 GiB). A rig or alignment-pose card
+/// holds minutes of recording, a few MB; the bound is far above any of them
+/// and keeps a wrong file (a disk image, a device) from being read whole
+/// into memory.
+const MAX_IMAGE_BYTES: u64 = 4 << 30;
+
+/// An SD image decoded: a regular file of at most [`MAX_IMAGE_BYTES`],
+/// checked before anything is read.
 fn read_image(file: &Path) -> anyhow::Result<Vec<TimedRecord>> {
     let name = file.display().to_string();
-    let bytes = std::fs::read(file).with_context(|| name.clone())?;
+    let f = std::fs::File::open(file).with_context(|| name.clone())?;
+    let meta = f.metadata().with_context(|| name.clone())?;
+    // a device or a FIFO has no size to check and may never end
+    if !meta.is_file() {
+        anyhow::bail!("{name}: not a regular file");
+    }
+    if meta.len() > MAX_IMAGE_BYTES {
+        anyhow::bail!(
+            "{name}: {} bytes, more than the {MAX_IMAGE_BYTES} bytes (4 GiB) an SD log image is read up to",
+            meta.len()
+        );
+    }
+    // the size said may be wrong (a file growing, a /proc file saying 0):
+    // never read past the bound either way
+    let mut bytes = Vec::new();
+    f.take(MAX_IMAGE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .with_context(|| name.clone())?;
+    if bytes.len() as u64 > MAX_IMAGE_BYTES {
+        anyhow::bail!(
+            "{name}: more than the {MAX_IMAGE_BYTES} bytes (4 GiB) an SD log image is read up to"
+        );
+    }
     let (records, _) =
         decode_all(&bytes[..]).with_context(|| format!("{name}: not an SD log image"))?;
     Ok(records)
+}
+
+/// The image a sheet names, as a path to open. The sheet is data, possibly
+/// from someone else: unless `outside` allows it, its image must lie in the
+/// sheet's folder (no absolute path, no `..`, and no symbolic link leading
+/// out), so that a sheet cannot make the command read any file.
+fn sheet_image(name: &str, file: &Path, image: &Path, outside: bool) -> anyhow::Result<PathBuf> {
+    let folder = file
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or_else(|| Path::new("."));
+    let joined = folder.join(image);
+    if outside {
+        return Ok(joined);
+    }
+    let refuse = |why: &str| {
+        anyhow::anyhow!(
+            "{name}: its image {} {why}, outside the sheet's folder (--allow-images-outside reads it anyway)",
+            image.display()
+        )
+    };
+    let plain = image
+        .components()
+        .all(|c| matches!(c, Component::Normal(_) | Component::CurDir));
+    if image.is_absolute() || !plain {
+        return Err(refuse("is an absolute path or goes up with `..`"));
+    }
+    let folder = folder.canonicalize().with_context(|| name.to_string())?;
+    let real = joined
+        .canonicalize()
+        .with_context(|| format!("{name}: its image {}", joined.display()))?;
+    if !real.starts_with(&folder) {
+        return Err(refuse(&format!("leads to {}", real.display())));
+    }
+    Ok(joined)
 }
 
 /// One sheet read, with its image decoded.
@@ -42,15 +107,12 @@ struct Loaded {
     records: Vec<TimedRecord>,
 }
 
-fn load_sheet(file: &Path) -> anyhow::Result<Loaded> {
+fn load_sheet(file: &Path, outside: bool) -> anyhow::Result<Loaded> {
     let name = file.display().to_string();
     let text = std::fs::read_to_string(file).with_context(|| name.clone())?;
     let sheet: RigSheet =
         serde_json::from_str(&text).with_context(|| format!("{name}: not a rig step sheet"))?;
-    let image = file
-        .parent()
-        .unwrap_or_else(|| Path::new("."))
-        .join(&sheet.image);
+    let image = sheet_image(&name, file, &sheet.image, outside)?;
     let records = read_image(&image).with_context(|| format!("{name}: its image"))?;
     Ok(Loaded {
         name,
@@ -76,7 +138,7 @@ pub fn node(db: &Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
     let loaded = a
         .rig
         .iter()
-        .map(|f| load_sheet(f.as_path()))
+        .map(|f| load_sheet(f.as_path(), a.allow_images_outside))
         .collect::<anyhow::Result<Vec<_>>>()?;
     if let Some(l) = loaded.iter().find(|l| l.sheet.node != a.id) {
         anyhow::bail!(
