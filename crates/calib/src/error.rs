@@ -122,8 +122,13 @@ pub enum FitError {
 /// Why a calibration model is unusable.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
-    /// A slope of zero (or non-finite) cannot be inverted.
-    #[error("{what}: slope {slope} cannot be inverted")]
+    /// A slope that is not a normal float (zero, subnormal, non-finite) or
+    /// whose magnitude is outside the plausible range.
+    #[error(
+        "{what}: slope {slope:e} counts per SI unit is not plausible: its magnitude must be a normal float in {:e}..={:e}",
+        crate::model::MIN_SLOPE_COUNTS_PER_SI,
+        crate::model::MAX_SLOPE_COUNTS_PER_SI
+    )]
     BadSlope {
         /// Which channel.
         what: String,
@@ -137,6 +142,38 @@ pub enum ModelError {
         what: String,
         /// The offset.
         offset: f64,
+    },
+    /// A magnetometer scale that is not a normal float or is outside the
+    /// plausible range.
+    #[error(
+        "magnetometer {axis}: scale {scale:e} µT per count is not plausible: it must be a normal float in {:e}..={:e}",
+        crate::model::MIN_MAG_SCALE_UT_PER_COUNT,
+        crate::model::MAX_MAG_SCALE_UT_PER_COUNT
+    )]
+    BadMagScale {
+        /// The chip axis.
+        axis: &'static str,
+        /// The scale.
+        scale: f64,
+    },
+    /// A magnetometer offset that is not finite.
+    #[error("magnetometer {axis}: offset {offset} is not finite")]
+    BadMagOffset {
+        /// The chip axis.
+        axis: &'static str,
+        /// The offset.
+        offset: f64,
+    },
+    /// A measured mounting that is not a finite unit quaternion.
+    #[error(
+        "mounting: the measured rotation {wxyz:?} (w, x, y, z) has norm {norm}, not a finite unit quaternion (norm within {} of 1)",
+        crate::mounting::UNIT_NORM_TOLERANCE
+    )]
+    BadMounting {
+        /// Its components.
+        wxyz: [f64; 4],
+        /// Its norm.
+        norm: f64,
     },
     /// A full 3×3 model whose matrix is singular.
     #[error("{what}: the 3×3 sensitivity matrix is singular")]

@@ -75,6 +75,19 @@ impl Sensor {
     }
 }
 
+/// The smallest slope magnitude accepted, counts per SI unit. The ADC's
+/// 1024 counts span a sensor's range: even a 1e4 rad/s or m/s² range is
+/// 0.05 counts per unit, so anything below this is a wrong unit or a typo.
+pub const MIN_SLOPE_COUNTS_PER_SI: f64 = 1e-6;
+/// The largest slope magnitude accepted, counts per SI unit: a range of
+/// 1e-3 SI units over the whole ADC, far finer than any of the node's sensors.
+pub const MAX_SLOPE_COUNTS_PER_SI: f64 = 1e6;
+/// The smallest magnetometer scale accepted, µT per count (the chip's own
+/// is 0.1).
+pub const MIN_MAG_SCALE_UT_PER_COUNT: f64 = 1e-4;
+/// The largest magnetometer scale accepted, µT per count.
+pub const MAX_MAG_SCALE_UT_PER_COUNT: f64 = 100.0;
+
 /// Axis names of the node frame, in channel order.
 pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
 
@@ -103,9 +116,13 @@ impl ChannelCal {
         Ok(c)
     }
 
-    /// Checks the channel can be inverted.
+    /// Checks the channel can be inverted and its slope is plausible: a
+    /// subnormal slope inverts to infinities, a huge one to zeros.
     pub fn check(&self, what: &str) -> Result<(), ModelError> {
-        if !self.slope_counts_per_si.is_finite() || self.slope_counts_per_si == 0.0 {
+        let slope = self.slope_counts_per_si;
+        if !slope.is_normal()
+            || !(MIN_SLOPE_COUNTS_PER_SI..=MAX_SLOPE_COUNTS_PER_SI).contains(&slope.abs())
+        {
             return Err(ModelError::BadSlope {
                 what: what.to_owned(),
                 slope: self.slope_counts_per_si,
@@ -244,6 +261,26 @@ impl Default for MagnetometerCal {
 }
 
 impl MagnetometerCal {
+    /// Checks each chip axis' scale (a normal float in the plausible range:
+    /// a zero scale makes every field zero, and the heading meaningless) and
+    /// offset (finite).
+    pub fn check(&self) -> Result<(), ModelError> {
+        const AXES: [&str; 3] = ["forward", "right", "down"];
+        for (i, axis) in AXES.into_iter().enumerate() {
+            let scale = self.scale_ut_per_count[i];
+            if !scale.is_normal()
+                || !(MIN_MAG_SCALE_UT_PER_COUNT..=MAX_MAG_SCALE_UT_PER_COUNT).contains(&scale.abs())
+            {
+                return Err(ModelError::BadMagScale { axis, scale });
+            }
+            let offset = self.offset_counts[i];
+            if !offset.is_finite() {
+                return Err(ModelError::BadMagOffset { axis, offset });
+            }
+        }
+        Ok(())
+    }
+
     /// The field in µT, in the NODE frame (the chip's axes mapped by
     /// `inkine_frames::compass::chip_to_node`).
     pub fn to_node_ut(&self, raw: [i16; 3]) -> Vector3<f64> {
@@ -310,12 +347,14 @@ impl NodeCalibration {
         }
     }
 
-    /// Checks every channel can be inverted.
+    /// Checks every channel can be inverted, the magnetometer's scales and
+    /// offsets are plausible and a measured mounting is a rotation.
     pub fn check(&self) -> Result<(), ModelError> {
         for s in Sensor::ALL {
             self.sensor(s).check(s)?;
         }
-        Ok(())
+        self.magnetometer.check()?;
+        self.mounting.check()
     }
 }
 
@@ -350,6 +389,23 @@ impl CalibrationSet {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn implausible_slopes_and_magnetometer_scales_are_refused() {
+        for slope in [0.0, 1e-320, 1e-7, 1e7, 1e308, f64::NAN, f64::INFINITY] {
+            assert!(ChannelCal::new(slope, 512.0).is_err(), "{slope}");
+        }
+        assert!(ChannelCal::new(-1e-6, 512.0).is_ok());
+        let mut cal = NodeCalibration::nominal(3, 1);
+        assert!(cal.check().is_ok());
+        cal.low_gyro.axes[1].slope_counts_per_si = 1e-320;
+        let e = cal.check().unwrap_err().to_string();
+        assert!(e.starts_with("low gyro y: slope 1e-320"), "{e}");
+        let mut cal = NodeCalibration::nominal(3, 1);
+        cal.magnetometer.scale_ut_per_count[2] = 0.0;
+        let e = cal.check().unwrap_err().to_string();
+        assert!(e.starts_with("magnetometer down: scale 0e0"), "{e}");
+    }
 
     #[test]
     fn round_trip_through_counts() {

@@ -115,7 +115,27 @@ pub struct Mounting {
     pub measured_segment_from_node: Option<UnitQuaternion<f64>>,
 }
 
+/// How far from 1 a measured mounting's norm may be. JSON keeps 17 digits,
+/// so a stored one is a unit quaternion to 1e-15; a typed one with four
+/// decimals is within 1e-4. Serde reads a `UnitQuaternion` as its four
+/// components without normalizing, so this is checked, not assumed.
+pub const UNIT_NORM_TOLERANCE: f64 = 1e-3;
+
 impl Mounting {
+    /// Checks that a measured rotation is a finite unit quaternion: a zero
+    /// or scaled one would scale every vector it rotates (the loads with it).
+    pub fn check(&self) -> Result<(), crate::ModelError> {
+        if let Some(q) = &self.measured_segment_from_node {
+            let q = q.quaternion();
+            let wxyz = [q.w, q.i, q.j, q.k];
+            let norm = q.norm();
+            if !wxyz.iter().all(|c| c.is_finite()) || (norm - 1.0).abs() > UNIT_NORM_TOLERANCE {
+                return Err(crate::ModelError::BadMounting { wxyz, norm });
+            }
+        }
+        Ok(())
+    }
+
     /// The best known rotation from node frame to segment frame.
     pub fn segment_from_node(&self) -> UnitQuaternion<f64> {
         self.measured_segment_from_node
@@ -135,6 +155,31 @@ impl Mounting {
 mod tests {
     use super::*;
     use nalgebra::Vector3;
+
+    #[test]
+    fn a_measured_mounting_from_json_must_be_a_unit_quaternion() {
+        // serde takes a UnitQuaternion's components as they are
+        let read = |q: &str| -> Mounting {
+            let axis = |a: u8| format!(r#"{{"axis": {a}, "negated": false}}"#);
+            let text = format!(
+                r#"{{"axis_map": [{}, {}, {}], "measured_segment_from_node": {q}}}"#,
+                axis(0),
+                axis(1),
+                axis(2)
+            );
+            serde_json::from_str(&text).expect("parses")
+        };
+        assert!(read("[0.0, 0.0, 0.0, 1.0]").check().is_ok());
+        assert!(read("[0.7071, 0.0, 0.0, 0.7071]").check().is_ok());
+        assert!(read("null").check().is_ok());
+        for bad in [
+            "[0.0, 0.0, 0.0, 0.0]",
+            "[0.0, 0.0, 0.0, 2.0]",
+            "[0.0, 0.0, 0.5, 0.5]",
+        ] {
+            assert!(read(bad).check().is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn thesis_low_range_map_is_a_rotation() {

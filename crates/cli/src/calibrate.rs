@@ -38,7 +38,8 @@ pub fn node(db: &std::path::Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
         how: "model file".into(),
         files: vec![crate::provenance::source_file(model)?],
     };
-    let id = store_model(&mut store, &cal, &source)?;
+    // the message names the file the model came from as well as the node
+    let id = store_model(&mut store, &cal, &source).with_context(|| name.clone())?;
     if a.json {
         return json(&cal);
     }

@@ -2,6 +2,11 @@
 //! the units and earth frame the user works in.
 
 use crate::args::OrientArgs;
+
+/// The slowest `--rate` accepted, Hz.
+const MIN_RATE_HZ: f64 = 1.0;
+/// The fastest `--rate` accepted, Hz.
+const MAX_RATE_HZ: f64 = 100_000.0;
 use crate::output::write_out;
 use anyhow::Context;
 use inkine_fusion::frames::EarthFrame;
@@ -108,7 +113,11 @@ pub fn run(a: &OrientArgs) -> anyhow::Result<()> {
         None => find(&header, &["t", "time", "t_s", "time_s", "timestamp"]),
     };
     let dt_fixed = match (time, a.rate) {
-        (_, Some(r)) if !(r.is_finite() && r > 0.0) => anyhow::bail!("--rate {r}: must be > 0 Hz"),
+        // a rate near zero makes every step's interval huge (every quaternion
+        // NaN); below 1 Hz or above 100 kHz no IMU recording is meant
+        (_, Some(r)) if !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&r) => {
+            anyhow::bail!("--rate {r}: must be between {MIN_RATE_HZ} and {MAX_RATE_HZ} Hz")
+        }
         (_, Some(r)) => Some(1.0 / r),
         (Some(_), None) => None,
         (None, None) => anyhow::bail!(

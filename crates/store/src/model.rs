@@ -238,17 +238,61 @@ pub fn check_iso_date(field: &'static str, value: &str) -> Result<()> {
     })
 }
 
+/// The earliest birth year accepted: no athlete measured was born before.
+const MIN_BIRTH_YEAR: u16 = 1900;
+
+/// Today's date (UTC) as (year, month, day), from the system clock: the
+/// civil-from-days conversion of the days since 1970-01-01 (H. Hinnant's).
+fn today_utc() -> (u16, u8, u8) {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let z = (secs / 86_400) as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = (doy - (153 * mp + 2) / 5 + 1) as u8;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 } as u8;
+    let year = (yoe + era * 400 + i64::from(month <= 2)) as u16;
+    (year, month, day)
+}
+
+/// Checks a birth date (already a calendar date) lies between 1900-01-01
+/// and today: a date in the future or a century and more ago is a typo,
+/// and would give an age the body model does not hold.
+fn check_birth_date(dob: &str) -> Result<()> {
+    let Some(date) = parse_iso_date(dob) else {
+        return check_iso_date("date_of_birth", dob);
+    };
+    if date.0 < MIN_BIRTH_YEAR || date > today_utc() {
+        return Err(StoreError::Invalid {
+            field: "date_of_birth",
+            value: dob.to_string(),
+            why: "a birth date between 1900-01-01 and today",
+        });
+    }
+    Ok(())
+}
+
 impl NewPlayer {
     /// Checks that the values can belong to a human body: what the database
     /// would refuse, said before it is asked, and the proportions between
     /// lengths that a CHECK cannot see.
     pub fn validate(&self) -> Result<()> {
-        if self.first_name.trim().is_empty() && self.last_name.trim().is_empty() {
-            return Err(StoreError::Invalid {
-                field: "name",
-                value: String::new(),
-                why: "a player needs a first or a last name",
-            });
+        // a blank name cannot be told apart in a list of players
+        for (field, name) in [
+            ("first_name", &self.first_name),
+            ("last_name", &self.last_name),
+        ] {
+            if name.trim().is_empty() {
+                return Err(StoreError::Invalid {
+                    field,
+                    value: name.clone(),
+                    why: "a player needs a first and a last name, not blank",
+                });
+            }
         }
         check_range("height_m", self.height_m, 0.5, 2.6, "between 0.5 and 2.6 m")?;
         check_range(
@@ -263,6 +307,7 @@ impl NewPlayer {
         }
         if let Some(dob) = &self.date_of_birth {
             check_iso_date("date_of_birth", dob)?;
+            check_birth_date(dob)?;
         }
         if let Some(a) = &self.anthropometrics {
             let h = self.height_m;
@@ -419,10 +464,18 @@ pub struct NewSession {
 }
 
 impl NewSession {
-    /// Checks the date ([`check_iso_date`]) and the placement
+    /// Checks the date ([`check_iso_date`]), the name (not blank) and the placement
     /// ([`NodePlacement::validate`]).
     pub fn validate(&self) -> Result<()> {
         check_iso_date("date", &self.date)?;
+        // the name is how a session is found again
+        if self.name.trim().is_empty() {
+            return Err(StoreError::Invalid {
+                field: "name",
+                value: self.name.clone(),
+                why: "a session needs a name, not blank",
+            });
+        }
         self.placement.validate()
     }
 }
