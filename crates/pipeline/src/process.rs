@@ -81,6 +81,22 @@ struct Done {
 /// fuse while the cards are written, and memory stays bounded.
 const AHEAD: usize = 2;
 
+/// A node without a calibration, said with the cards that carry it: from
+/// `process` the user knows the cards, not the node ids inside them.
+fn on_cards(e: PipelineError, prepared: &[PreparedLog]) -> PipelineError {
+    match e {
+        PipelineError::NoCalibration { node } => PipelineError::NoCalibrationOnCards {
+            node,
+            cards: prepared
+                .iter()
+                .filter(|p| p.gestures.iter().any(|g| g.nodes.contains_key(&node)))
+                .map(|p| p.file_name.clone())
+                .collect(),
+        },
+        e => e,
+    }
+}
+
 /// Imports `files` into `session`, then calibrates and fuses every gesture
 /// of the session (from the cards as decoded, and from the database what
 /// was imported before) with the session's recorded inputs (or, with
@@ -118,7 +134,8 @@ pub fn process_session(
         .flat_map(|w| w.nodes.iter().map(|&(n, _)| n))
         .chain(session.info.placement.nodes().iter().map(|&(_, n)| n))
         .collect();
-    let (body, inputs) = fuse::begin_session(store, &session, nodes, mode, "process", choice)?;
+    let (body, inputs) = fuse::begin_session(store, &session, nodes, mode, "process", choice)
+        .map_err(|e| on_cards(e, &prepared))?;
     let run = body.run;
     let total = work.len() as u64;
     // The writer is the pass's bottleneck: computing on every core starved it

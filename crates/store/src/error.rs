@@ -55,11 +55,11 @@ pub enum StoreError {
     /// A log holds samples of a node for a gesture that another file already
     /// supplied (for instance the same card read twice with different
     /// trailing bytes).
-    #[error(
-        "{path}: node {node} already has samples for gesture {gesture_number} from {other_file}"
-    )]
+    // no path in the message: whoever imports names the file (the pipeline's
+    // `PipelineError::Card`), which named it twice
+    #[error("node {node} already has samples for gesture {gesture_number} from {other_file}")]
     Overlap {
-        /// The file being imported.
+        /// The file being imported (named by the caller's message).
         path: PathBuf,
         /// The node.
         node: u8,
