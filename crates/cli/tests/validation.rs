@@ -180,6 +180,9 @@ fn an_absurd_orient_rate_is_refused() {
     }
 }
 
+/// A change to a model's JSON.
+type Edit = Box<dyn FnOnce(&mut serde_json::Value)>;
+
 /// A node calibration model as JSON: nominal-like slopes, with `edit` applied.
 fn model(edit: impl FnOnce(&mut serde_json::Value)) -> String {
     let ch = serde_json::json!({"slope_counts_per_si": 50.0, "offset_counts": 511.5, "offset_sigma_counts": null});
@@ -208,7 +211,7 @@ fn an_implausible_calibration_model_is_refused_naming_node_sensor_and_axis() {
     };
     // the model as written is accepted
     ok(&db, &store(model(|_| {})));
-    let cases: Vec<(Box<dyn FnOnce(&mut serde_json::Value)>, Vec<&str>)> = vec![
+    let cases: Vec<(Edit, Vec<&str>)> = vec![
         (
             Box::new(|m| m["low_gyro"]["axes"][1]["slope_counts_per_si"] = 1e-320.into()),
             vec!["node 1", "low gyro y", "1e-6", "1e6"],
