@@ -58,7 +58,7 @@ pub enum PipelineError {
     },
     /// A node of the cards being processed has no calibration.
     #[error(
-        "node {node} ({}) has no calibration (store one with `inkine node calibrate {node} --rig SHEET...` or `--model FILE`)",
+        "node {node} has no calibration ({}; store one with `inkine node calibrate {node} --rig SHEET...` or `--model FILE`)",
         if cards.is_empty() { "on none of the cards given, placed in the session".to_string() } else { format!("on {}", cards.join(", ")) }
     )]
     NoCalibrationOnCards {
