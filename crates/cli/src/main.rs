@@ -8,6 +8,7 @@
 
 use clap::Parser;
 use inkine_cli::args::Cli;
+use inkine_store::StoreError;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -32,7 +33,16 @@ fn main() -> ExitCode {
         Err(e) => {
             // one line: the error chain joined by ": "
             let msg = format!("{e:#}").replace('\n', " ");
-            eprintln!("inkine: error: {msg}");
+            let busy = e
+                .chain()
+                .any(|c| c.downcast_ref::<StoreError>().is_some_and(StoreError::is_busy));
+            if busy {
+                eprintln!(
+                    "inkine: error: {msg} (another inkine is writing this database, an import or a fusion: try again when it ends)"
+                );
+            } else {
+                eprintln!("inkine: error: {msg}");
+            }
             ExitCode::FAILURE
         }
     }

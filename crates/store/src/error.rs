@@ -100,3 +100,31 @@ pub enum StoreError {
 
 /// Result with [`StoreError`].
 pub type Result<T> = std::result::Result<T, StoreError>;
+
+impl StoreError {
+    /// Whether SQLite gave up waiting for another connection that holds the
+    /// file (another inkine writing it: an import, a fusion), so the command
+    /// line can say so.
+    pub fn is_busy(&self) -> bool {
+        matches!(
+            self,
+            Self::Sql(rusqlite::Error::SqliteFailure(e, _))
+                if matches!(e.code, rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked)
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_held_file_is_told_apart() {
+        let busy = StoreError::Sql(rusqlite::Error::SqliteFailure(
+            rusqlite::ffi::Error::new(rusqlite::ffi::SQLITE_BUSY),
+            None,
+        ));
+        assert!(busy.is_busy());
+        assert!(!StoreError::BatchUndone.is_busy());
+    }
+}

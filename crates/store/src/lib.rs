@@ -113,6 +113,66 @@ fn existing(path: &Path, flags: rusqlite::OpenFlags) -> Result<Connection> {
     Ok(conn)
 }
 
+/// Whether this user can create a file beside `path` (SQLite's WAL readers
+/// need its `-shm`).
+fn folder_writable(path: &Path) -> bool {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let probe = dir.join(format!(".inkine-probe-{}", std::process::id()));
+    let made = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+        .is_ok();
+    if made {
+        // only the probe just made: nothing else has its name
+        let _ = std::fs::remove_file(&probe);
+    }
+    made
+}
+
+/// The database at `path` opened read-only as an immutable file: no lock,
+/// no journal, no shared memory; for a file in a folder this user cannot
+/// write ([`Store::open_read_only`]).
+fn immutable(path: &Path) -> Result<Connection> {
+    let not_inkine = || StoreError::NotADatabase {
+        path: path.to_path_buf(),
+    };
+    let absolute = std::fs::canonicalize(path).map_err(|source| StoreError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let text = absolute.to_str().ok_or_else(not_inkine)?;
+    // percent-encode what a URI path may not hold as is
+    let mut uri = String::from("file:");
+    for c in text.chars() {
+        match c {
+            '%' | '?' | '#' | ' ' => uri.push_str(&format!("%{:02X}", c as u32)),
+            c => uri.push(c),
+        }
+    }
+    uri.push_str("?immutable=1");
+    let conn = Connection::open_with_flags(
+        uri,
+        rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY
+            | rusqlite::OpenFlags::SQLITE_OPEN_URI
+            | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX,
+    )?;
+    let found = version_of(&conn).map_err(|_| not_inkine())?;
+    if found == 0 {
+        return Err(not_inkine());
+    }
+    if found > schema::SCHEMA_VERSION {
+        return Err(StoreError::SchemaTooNew {
+            found,
+            supported: schema::SCHEMA_VERSION,
+        });
+    }
+    Ok(conn)
+}
+
 /// An SQL identifier quoted, its own quotes doubled: a table name read from
 /// a database file is text of that file's author, never SQL of ours.
 pub(crate) fn quoted(identifier: &str) -> String {
@@ -155,7 +215,13 @@ impl Store {
     /// with a word on `inkine init`, which migrates it.
     pub fn open_read_only(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let conn = existing(path, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY)?;
+        let conn = match existing(path, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY) {
+            // a WAL database in a folder this user cannot write: SQLite cannot
+            // make the shared-memory file a reader needs, so read the file
+            // as it is, which no writer can be changing without that file
+            Err(StoreError::Sql(_)) if !folder_writable(path) => immutable(path)?,
+            other => other?,
+        };
         let found = version_of(&conn)?;
         if found < schema::SCHEMA_VERSION {
             return Err(StoreError::SchemaTooOld {
@@ -595,6 +661,26 @@ mod tests {
             Store::open_read_only(&path).unwrap().nodes().unwrap().len(),
             1
         );
+    }
+
+    #[test]
+    fn a_wal_database_reads_as_an_immutable_file_without_its_shared_memory() {
+        // what a read-only folder leaves a reader (as root, the folder itself
+        // cannot be made unwritable, so the fallback is called directly)
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("odd name%.db");
+        {
+            let mut s = Store::open(&path).unwrap();
+            s.upsert_node(4, 1, "").unwrap();
+        }
+        assert!(!dir.path().join("odd name%.db-shm").exists(), "closed cleanly");
+        let conn = immutable(&path).unwrap();
+        let nodes: i64 = conn
+            .query_row("SELECT count(*) FROM NODE_DATA", [], |r| r.get(0))
+            .unwrap();
+        assert_eq!(nodes, 1);
+        assert!(!dir.path().join("odd name%.db-shm").exists(), "nothing made beside it");
+        assert!(folder_writable(&path));
     }
 
     #[test]
