@@ -33,9 +33,10 @@ fn main() -> ExitCode {
         Err(e) => {
             // one line: the error chain joined by ": "
             let msg = format!("{e:#}").replace('\n', " ");
-            let busy = e
-                .chain()
-                .any(|c| c.downcast_ref::<StoreError>().is_some_and(StoreError::is_busy));
+            let busy = e.chain().any(|c| {
+                c.downcast_ref::<StoreError>()
+                    .is_some_and(StoreError::is_busy)
+            });
             if busy {
                 eprintln!(
                     "inkine: error: {msg} (another inkine is writing this database, an import or a fusion: try again when it ends)"

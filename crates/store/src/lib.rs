@@ -673,13 +673,19 @@ mod tests {
             let mut s = Store::open(&path).unwrap();
             s.upsert_node(4, 1, "").unwrap();
         }
-        assert!(!dir.path().join("odd name%.db-shm").exists(), "closed cleanly");
+        assert!(
+            !dir.path().join("odd name%.db-shm").exists(),
+            "closed cleanly"
+        );
         let conn = immutable(&path).unwrap();
         let nodes: i64 = conn
             .query_row("SELECT count(*) FROM NODE_DATA", [], |r| r.get(0))
             .unwrap();
         assert_eq!(nodes, 1);
-        assert!(!dir.path().join("odd name%.db-shm").exists(), "nothing made beside it");
+        assert!(
+            !dir.path().join("odd name%.db-shm").exists(),
+            "nothing made beside it"
+        );
         assert!(folder_writable(&path));
     }
 
