@@ -100,7 +100,17 @@ fn existing(path: &Path, flags: rusqlite::OpenFlags) -> Result<Connection> {
     let conn =
         Connection::open_with_flags(path, flags | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX)?;
     conn.busy_timeout(BUSY_TIMEOUT)?;
-    let found = version_of(&conn).map_err(|_| not_inkine())?;
+    inkine_schema(&conn, path)?;
+    Ok(conn)
+}
+
+/// Refuses a connection whose file holds no inkine schema (version 0: empty,
+/// or another program's) or a newer one than this build knows.
+fn inkine_schema(conn: &Connection, path: &Path) -> Result<()> {
+    let not_inkine = || StoreError::NotADatabase {
+        path: path.to_path_buf(),
+    };
+    let found = version_of(conn).map_err(|_| not_inkine())?;
     if found == 0 {
         return Err(not_inkine());
     }
@@ -110,7 +120,7 @@ fn existing(path: &Path, flags: rusqlite::OpenFlags) -> Result<Connection> {
             supported: schema::SCHEMA_VERSION,
         });
     }
-    Ok(conn)
+    Ok(())
 }
 
 /// Whether this user can create a file beside `path` (SQLite's WAL readers
@@ -160,16 +170,7 @@ fn immutable(path: &Path) -> Result<Connection> {
             | rusqlite::OpenFlags::SQLITE_OPEN_URI
             | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX,
     )?;
-    let found = version_of(&conn).map_err(|_| not_inkine())?;
-    if found == 0 {
-        return Err(not_inkine());
-    }
-    if found > schema::SCHEMA_VERSION {
-        return Err(StoreError::SchemaTooNew {
-            found,
-            supported: schema::SCHEMA_VERSION,
-        });
-    }
+    inkine_schema(&conn, path)?;
     Ok(conn)
 }
 
