@@ -36,7 +36,7 @@ pub fn node(db: &std::path::Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
     let mut store = open(db)?;
     let source = Source {
         how: "model file".into(),
-        files: vec![crate::provenance::source_file(model)?],
+        files: vec![crate::provenance::source_file(model, text.as_bytes())],
     };
     // the message names the file the model came from as well as the node
     let id = store_model(&mut store, &cal, &source).with_context(|| name.clone())?;

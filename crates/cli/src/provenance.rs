@@ -4,7 +4,6 @@
 //! plausibility flags.
 
 use crate::output::table;
-use anyhow::Context;
 use inkine_pipeline::{InputChange, InputChoice};
 use inkine_store::{FlagSeverity, QualityFlag, SessionId, SourceFile, Store};
 use sha2::{Digest, Sha256};
@@ -19,13 +18,13 @@ pub fn choice(latest: bool) -> InputChoice {
     }
 }
 
-/// A file an input is made from, with its SHA-256.
-pub fn source_file(path: &Path) -> anyhow::Result<SourceFile> {
-    let bytes = std::fs::read(path).with_context(|| path.display().to_string())?;
-    Ok(SourceFile {
+/// A file an input is made from, with the SHA-256 of the bytes the command
+/// read from it (hashed where they were read, not read again).
+pub fn source_file(path: &Path, bytes: &[u8]) -> SourceFile {
+    SourceFile {
         file: path.display().to_string(),
-        sha256: hex::encode(Sha256::digest(&bytes)),
-    })
+        sha256: hex::encode(Sha256::digest(bytes)),
+    }
 }
 
 /// Tells, on stderr, what a run changed in the session's recorded inputs.

@@ -79,18 +79,6 @@ pub struct Fused {
     flags: Vec<QualityFlag>,
 }
 
-impl Fused {
-    /// Its statistics.
-    pub fn stats(&self) -> &PitchStats {
-        &self.stats
-    }
-
-    /// Its plausibility flags.
-    pub fn flags(&self) -> &[QualityFlag] {
-        &self.flags
-    }
-}
-
 /// One fused gesture, for the summary.
 #[derive(Debug, Serialize)]
 pub struct FusedGesture {
@@ -507,8 +495,7 @@ pub fn write_results(
     for (g, run, r) in results {
         match r {
             Ok(f) => {
-                store.replace_physics(g.id, &f.joints, &f.stats, &f.peaks)?;
-                store.set_gesture_run(g.id, run)?;
+                store.replace_physics(g.id, &f.joints, &f.stats, &f.peaks, Some(run))?;
                 store.replace_poses(g.id, &f.poses)?;
                 let flags: Vec<QualityFlag> = f
                     .flags

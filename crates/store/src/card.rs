@@ -114,25 +114,7 @@ mod tests {
     use super::*;
     use crate::FramingParams;
     use crate::import::prepare_log_bytes;
-    use crate::test_support::marked_gesture_sector;
-
-    /// One block of node 1 like [`marked_gesture_sector`]'s, without the marker:
-    /// 40 ms of samples no gesture frames.
-    fn unmarked_sector() -> [u8; inkine_protocol::BLOCK_LEN] {
-        use inkine_protocol::{BlockBuilder, ImuRecord, Record};
-        let mut sector = [0u8; inkine_protocol::BLOCK_LEN];
-        let mut b = BlockBuilder::new(&mut sector, 1, 0, 100);
-        for t in 100..=140 {
-            b.push(&Record::High(ImuRecord {
-                gyro: [1, 2, 3],
-                acc: [4, 5, 6],
-                timestamp_ms: t,
-            }))
-            .expect("fits");
-        }
-        b.finish();
-        sector
-    }
+    use crate::test_support::{marked_gesture_sector, unmarked_sector};
 
     fn class(name: &str, sector: &[u8]) -> CardClass {
         classify(&prepare_log_bytes(name, sector, &FramingParams::default()).unwrap())
@@ -149,7 +131,7 @@ mod tests {
 
     #[test]
     fn a_card_without_a_gesture_is_refused_and_named_by_its_file() {
-        let sector = unmarked_sector();
+        let sector = unmarked_sector(41);
         for (name, kind) in [
             ("node1-rig-static.img", CardKind::BenchRig),
             ("cards/node3-rig-drill.img", CardKind::BenchRig),
@@ -180,7 +162,7 @@ mod tests {
         let p = FramingParams::default();
         let logs = vec![
             prepare_log_bytes("node1-hand.img", &marked_gesture_sector(20), &p).unwrap(),
-            prepare_log_bytes("node1-align.img", &unmarked_sector(), &p).unwrap(),
+            prepare_log_bytes("node1-align.img", &unmarked_sector(41), &p).unwrap(),
         ];
         let listed = not_session_recordings(&logs);
         assert_eq!(listed.len(), 1);

@@ -189,13 +189,15 @@ fn spread(r: &rusqlite::Row<'_>, i: usize) -> rusqlite::Result<Option<Spread>> {
 
 impl Store {
     /// Replaces everything fused for `gesture` (its joint samples, its
-    /// statistics and its per-node peaks) in one transaction.
+    /// statistics and its per-node peaks) in one transaction, naming the
+    /// run that made them (`None`: no recorded run).
     pub fn replace_physics(
         &mut self,
         gesture: GestureId,
         joints: &[JointSeries],
         stats: &PitchStats,
         peaks: &[SegmentPeakRow],
+        run: Option<crate::RunId>,
     ) -> Result<()> {
         // the parents of every row, checked once rather than per row
         self.gesture(gesture)?;
@@ -203,7 +205,7 @@ impl Store {
             crate::nodes::require_node(&self.conn, p.node)?;
         }
         with_parents_checked(self, |store| {
-            store.write_physics(gesture, joints, stats, peaks)
+            store.write_physics(gesture, joints, stats, peaks, run)
         })
     }
 
@@ -214,6 +216,7 @@ impl Store {
         joints: &[JointSeries],
         stats: &PitchStats,
         peaks: &[SegmentPeakRow],
+        run: Option<crate::RunId>,
     ) -> Result<()> {
         // a savepoint: its own transaction, or part of a `Store::batch`
         let tx = self.savepoint()?;
@@ -287,9 +290,9 @@ impl Store {
                 LOW_PASS_HZ, MAX_EXT_ROTATION_LP_RAD, MAX_EXT_ROTATION_LP_INDEX,
                 PEAK_IR_VELOCITY_LP_RAD_S, PEAK_IR_VELOCITY_LP_INDEX, PEAK_ELBOW_VARUS_LP_N_M,
                 PEAK_ELBOW_VARUS_LP_INDEX, PEAK_SHOULDER_IR_LP_N_M, PEAK_SHOULDER_IR_LP_INDEX,
-                PEAK_DISTRACTION_LP_N, PEAK_DISTRACTION_LP_INDEX)
+                PEAK_DISTRACTION_LP_N, PEAK_DISTRACTION_LP_INDEX, RUN_ID)
              VALUES (?1, 0, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
-                ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27)
+                ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28)
              ON CONFLICT (PLAYER_GESTURES_SEQ_ID) DO UPDATE SET
                 START_INDEX = excluded.START_INDEX,
                 END_INDEX = excluded.END_INDEX,
@@ -318,7 +321,7 @@ impl Store {
                 PEAK_SHOULDER_IR_LP_INDEX = excluded.PEAK_SHOULDER_IR_LP_INDEX,
                 PEAK_DISTRACTION_LP_N = excluded.PEAK_DISTRACTION_LP_N,
                 PEAK_DISTRACTION_LP_INDEX = excluded.PEAK_DISTRACTION_LP_INDEX,
-                RUN_ID = NULL",
+                RUN_ID = excluded.RUN_ID",
             params![
                 gesture.0,
                 stats.samples.saturating_sub(1),
@@ -347,6 +350,7 @@ impl Store {
                 lp.map(|l| l.peak_shoulder_ir_n_m.index),
                 lp.map(|l| l.peak_distraction_n.value),
                 lp.map(|l| l.peak_distraction_n.index),
+                run.map(|r| r.0),
             ],
         )?;
         for p in peaks {
@@ -735,9 +739,9 @@ pub(crate) mod tests {
                 )
                 .unwrap()
         };
-        s.replace_physics(g, &[], &stats(60.0), &[]).unwrap();
+        s.replace_physics(g, &[], &stats(60.0), &[], None).unwrap();
         let first = id(&s);
-        s.replace_physics(g, &[], &stats(70.0), &[]).unwrap();
+        s.replace_physics(g, &[], &stats(70.0), &[], None).unwrap();
         assert_eq!(id(&s), first, "replaced in place");
         let back = s.pitch_stats(_session).unwrap();
         assert_eq!(back[0].stats.peak_shoulder_ir_n_m.value, 70.0);
@@ -779,8 +783,10 @@ pub(crate) mod tests {
             },
             peak_speed_m_s: 30.0,
         }];
-        s.replace_physics(g, &joints, &stats(60.0), &peaks).unwrap();
-        s.replace_physics(g, &joints, &stats(70.0), &peaks).unwrap();
+        s.replace_physics(g, &joints, &stats(60.0), &peaks, None)
+            .unwrap();
+        s.replace_physics(g, &joints, &stats(70.0), &peaks, None)
+            .unwrap();
         assert_eq!(s.physics(g).unwrap(), joints);
         let back = s.pitch_stats(session).unwrap();
         assert_eq!(back.len(), 1);
@@ -790,9 +796,11 @@ pub(crate) mod tests {
             low_passed: None,
             ..stats(80.0)
         };
-        s.replace_physics(g, &joints, &raw_only, &peaks).unwrap();
+        s.replace_physics(g, &joints, &raw_only, &peaks, None)
+            .unwrap();
         assert_eq!(s.pitch_stats(session).unwrap()[0].stats, raw_only);
-        s.replace_physics(g, &joints, &stats(70.0), &peaks).unwrap();
+        s.replace_physics(g, &joints, &stats(70.0), &peaks, None)
+            .unwrap();
         let count = |t: &str| {
             s.table_counts()
                 .unwrap()
@@ -821,7 +829,7 @@ pub(crate) mod tests {
         s.replace_session_summary(session, &summary).unwrap();
         assert_eq!(s.session_summary(session).unwrap(), Some(summary));
         assert!(
-            s.replace_physics(GestureId(999), &[], &stats(1.0), &[])
+            s.replace_physics(GestureId(999), &[], &stats(1.0), &[], None)
                 .is_err()
         );
         let stored = s.segment_peaks(session).unwrap();

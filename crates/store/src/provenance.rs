@@ -513,16 +513,6 @@ impl Store {
             .map(RunId))
     }
 
-    /// Names the run that made a gesture's stored results (after
-    /// [`Store::replace_physics`], which replaces its statistics row).
-    pub fn set_gesture_run(&mut self, gesture: GestureId, run: RunId) -> Result<()> {
-        self.conn.execute(
-            "UPDATE SWING_METADATA SET RUN_ID = ?2 WHERE PLAYER_GESTURES_SEQ_ID = ?1",
-            params![gesture.0, run.0],
-        )?;
-        Ok(())
-    }
-
     /// Names the run that made a gesture-node's calibrated rows.
     pub fn set_calibrated_run(&mut self, gesture: GestureId, node: u8, run: RunId) -> Result<()> {
         self.conn.execute(

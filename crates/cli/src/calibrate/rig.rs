@@ -17,7 +17,7 @@ use inkine_calib::{
     fit_rig,
 };
 use inkine_protocol::{Record, TimedRecord, decode_all};
-use inkine_store::{SessionId, Source};
+use inkine_store::{SessionId, Source, SourceFile};
 use serde::Serialize;
 use std::collections::BTreeSet;
 use std::io::Read;
@@ -34,7 +34,8 @@ const MAX_IMAGE_BYTES: u64 = 4 << 30;
 
 /// An SD image decoded: a regular file of at most [`MAX_IMAGE_BYTES`],
 /// checked before anything is read.
-fn read_image(file: &Path) -> anyhow::Result<Vec<TimedRecord>> {
+/// An SD image decoded, and where it came from (its hash).
+fn read_image(file: &Path) -> anyhow::Result<(Vec<TimedRecord>, SourceFile)> {
     let name = file.display().to_string();
     let f = std::fs::File::open(file).with_context(|| name.clone())?;
     let meta = f.metadata().with_context(|| name.clone())?;
@@ -61,7 +62,7 @@ fn read_image(file: &Path) -> anyhow::Result<Vec<TimedRecord>> {
     }
     let (records, _) =
         decode_all(&bytes[..]).with_context(|| format!("{name}: not an SD log image"))?;
-    Ok(records)
+    Ok((records, crate::provenance::source_file(file, &bytes)))
 }
 
 /// The image a sheet names, as a path to open. The sheet is data, possibly
@@ -105,6 +106,8 @@ struct Loaded {
     sheet: RigSheet,
     image: PathBuf,
     records: Vec<TimedRecord>,
+    /// The sheet's and the image's hashes.
+    sources: [SourceFile; 2],
 }
 
 fn load_sheet(file: &Path, outside: bool) -> anyhow::Result<Loaded> {
@@ -113,8 +116,13 @@ fn load_sheet(file: &Path, outside: bool) -> anyhow::Result<Loaded> {
     let sheet: RigSheet =
         serde_json::from_str(&text).with_context(|| format!("{name}: not a rig step sheet"))?;
     let image = sheet_image(&name, file, &sheet.image, outside)?;
-    let records = read_image(&image).with_context(|| format!("{name}: its image"))?;
+    let (records, image_source) =
+        read_image(&image).with_context(|| format!("{name}: its image"))?;
     Ok(Loaded {
+        sources: [
+            crate::provenance::source_file(file, text.as_bytes()),
+            image_source,
+        ],
         name,
         sheet,
         image,
@@ -169,11 +177,7 @@ pub fn node(db: &Path, a: &NodeCalibrateArgs) -> anyhow::Result<()> {
     {
         cal.mounting = old.mounting;
     }
-    let mut files = Vec::new();
-    for l in &loaded {
-        files.push(crate::provenance::source_file(Path::new(&l.name))?);
-        files.push(crate::provenance::source_file(&l.image)?);
-    }
+    let files = loaded.iter().flat_map(|l| l.sources.clone()).collect();
     let source = Source {
         how: "rig".into(),
         files,
@@ -270,7 +274,7 @@ pub fn align(db: &Path, a: &SessionAlign) -> anyhow::Result<()> {
     let mut seen = BTreeSet::new();
     for file in &a.pose {
         let name = file.display().to_string();
-        let records = read_image(file)?;
+        let (records, pose_source) = read_image(file)?;
         let nodes: BTreeSet<u8> = records
             .iter()
             .filter(|r| matches!(r.record, Record::High(_)))
@@ -335,7 +339,7 @@ pub fn align(db: &Path, a: &SessionAlign) -> anyhow::Result<()> {
             };
             let source = Source {
                 how: "alignment pose".into(),
-                files: vec![crate::provenance::source_file(file)?],
+                files: vec![pose_source.clone()],
             };
             let id = store.add_mounting(
                 n,
