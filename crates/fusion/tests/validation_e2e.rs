@@ -391,3 +391,32 @@ fn the_hand_carries_the_ball_until_the_release_it_finds() {
         );
     }
 }
+
+#[test]
+fn foot_plant_is_found_from_the_waist_node_alone() {
+    // The pelvis lands on the front leg: the statistics find that instant from the
+    // waist node's fused acceleration, with no leg segment and no truth.
+    let errors = SensorErrors {
+        misplacement: false,
+        ..SensorErrors::all()
+    };
+    for seed in [7, 8] {
+        let s = session(GestureKind::Pitch, errors, seed);
+        let case = full_model_pitch(&s);
+        let skeleton = skeleton_of(&s, true);
+        let found = inkine_fusion::stats::foot_plant_index(&skeleton, &case.input, BEFORE)
+            .expect("a landing in the window");
+        let i = s.truth[0].instants();
+        let (plant, release) = (
+            i.foot_plant_s.expect("a pitch plants"),
+            i.release_s.expect("a pitch releases"),
+        );
+        let true_k = BEFORE as f64 - (release - plant) / DT;
+        let off_ms = (found as f64 - true_k) * DT * 1e3;
+        eprintln!("seed {seed}: foot plant found {off_ms:+.0} ms from the simulator's");
+        assert!(
+            off_ms.abs() <= 15.0,
+            "seed {seed}: foot plant {off_ms:+.0} ms off"
+        );
+    }
+}

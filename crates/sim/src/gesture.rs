@@ -34,6 +34,10 @@ pub struct GestureParams {
     /// Relative spread of durations (one factor per gesture) and of each
     /// coordinate's amplitude from gesture to gesture.
     pub variability: f64,
+    /// The athlete's pitching style (`None`: the mean style; a
+    /// [`crate::scenario::Scenario`] draws one per athlete from its seed).
+    #[serde(default)]
+    pub style: Option<PitchStyle>,
 }
 
 impl Default for GestureParams {
@@ -42,6 +46,7 @@ impl Default for GestureParams {
             intensity: 1.0,
             duration_scale: 1.0,
             variability: 0.03,
+            style: None,
         }
     }
 }
@@ -56,6 +61,9 @@ pub struct Instants {
     pub peak_s: f64,
     /// Ball release (pitch only).
     pub release_s: Option<f64>,
+    /// Front-foot plant (pitch only).
+    #[serde(default)]
+    pub foot_plant_s: Option<f64>,
     /// Back at rest.
     pub end_s: f64,
 }
@@ -114,6 +122,15 @@ impl Build {
     fn tr(&mut self, dof: usize, mid: f64, dur: f64, delta_deg: f64) {
         let a = self.amp.get(dof).copied().unwrap_or(1.0);
         let t = Transition::centred(self.t0 + mid, dur, delta_deg * a * D);
+        if let Some(c) = self.coords.get_mut(dof) {
+            c.transitions.push(t);
+        }
+    }
+
+    /// Adds a transition of exactly `delta_deg` (no amplitude factor: the
+    /// style's own transitions, varied by [`PitchStyle::varied`]).
+    fn exact(&mut self, dof: usize, mid: f64, dur: f64, delta_deg: f64) {
+        let t = Transition::centred(self.t0 + mid, dur, delta_deg * D);
         if let Some(c) = self.coords.get_mut(dof) {
             c.transitions.push(t);
         }
@@ -178,58 +195,187 @@ fn rest_pose() -> [f64; DOF] {
 
 /// One transition of a gesture table: coordinate, centre and duration (s,
 /// relative to the gesture's key instant, at intensity 1), change (deg).
-type Step = (usize, f64, f64, f64);
+pub type Step = (usize, f64, f64, f64);
 
 /// Wind-up and early cocking, scaled by `duration_scale`: arm up, back and
-/// externally rotated, elbow flexed (its carrying angle closing).
-const PITCH_WINDUP: [Step; 5] = [
-    (SH_ELEV, -0.65, 0.6, -83.0),
+/// externally rotated, elbow flexed (its carrying angle closing). The
+/// elbow's and the abduction's levels are the athlete's style's.
+const PITCH_WINDUP: [Step; 3] = [
     (SH_PLANE, -0.65, 0.6, -50.0),
     (SH_ROT, -0.6, 0.6, -85.0),
-    (EL_FLEX, -0.65, 0.6, 72.0),
     (EL_CARRY, -0.65, 0.6, -10.0),
 ];
 
 /// The fast phase of the college fastball, times relative to ball release,
-/// scaled by 1 / intensity. Tuned numerically against the envelope that
-/// `tests/pitch_envelope.rs` asserts (the truth low-passed at 20 Hz on the
-/// college means, sharper raw peaks, the hand node under ~110 g, the
-/// shoulder's distraction peaking after release):
-/// - kinematic sequence: pelvis yaw (~750 °/s) peaks 100 ms before
+/// scaled by 1 / intensity. Shaped against two sources: the published
+/// college envelope that `tests/pitch_envelope.rs` asserts (20 Hz peaks,
+/// the kinematic sequence, ball speed, the shoulder's distraction after
+/// release), and five recorded fastballs of a marker lab (the elbow and
+/// abduction curves, timing and landmark speeds that `tests/pitch_shape.rs`
+/// asserts):
+/// - kinematic sequence: pelvis yaw (~750 °/s) peaks about 100 ms before
 ///   release, the thorax (~1050 °/s) after its counter-rotation in late
 ///   cocking, then elbow extension, then internal rotation;
-/// - late cocking to maximum external rotation (~170°) 45–50 ms before
-///   release;
-/// - elbow extension (~2300 °/s filtered) in the first half of arm
-///   acceleration, nearly straight (~10°) at release, so that the sharp
-///   internal-rotation peak at release (~7500 °/s raw, ~4600 filtered)
-///   spins the hand about the humerus' long axis instead of whirling it
-///   (which would put the hand node far beyond the ±120 g accelerometer);
-/// - trunk flexion, pelvis tilt and horizontal adduction carry the arm
-///   through release (ball ~37 m/s, hand ~29 m/s) and decelerate it over
-///   the next ~100 ms: the ~1300 N distraction after release.
-const PITCH_FAST: [Step; 19] = [
-    (WR_FLEX, -0.1306, 0.0604, -17.92),
-    (PELVIS_YAW, -0.1000, 0.3100, 95.00),
-    (TRUNK_ROT, -0.2400, 0.2000, -30.00),
-    (TRUNK_ROT, -0.0761, 0.1904, 26.76),
-    (TRUNK_FLEX, -0.0340, 0.3264, -30.49),
-    (TRUNK_FLEX, 0.0664, 0.0604, -16.81),
-    (TRUNK_BEND, -0.0354, 0.1086, -17.96),
-    (SH_ROT, -0.1439, 0.3738, -92.92),
-    (SH_ROT, -0.0271, 0.0974, 15.02),
-    (SH_ROT, -0.0009, 0.0422, 127.66),
-    (SH_PLANE, 0.0012, 0.0559, 16.40),
-    (SH_PLANE, 0.0409, 0.1451, 56.14),
-    (SH_ELEV, -0.0356, 0.3688, -8.77),
-    (EL_FLEX, -0.0227, 0.0735, -82.48),
-    (WR_FLEX, 0.0048, 0.1331, 66.31),
-    (EL_PRO, 0.0250, 0.1200, 70.00),
-    (PELVIS_TILT, -0.0133, 0.1797, -17.92),
-    // Follow-through.
-    (SH_PLANE, 0.1479, 0.3578, 15.0),
-    (EL_FLEX, 0.1836, 0.1430, 20.28),
+/// - maximum external rotation (~170°) about 31 ms before release;
+/// - the elbow extends from about 108° 50 ms before release to about 23°
+///   at release, re-flexes to about 40° in the next 50 ms and settles;
+/// - the arm dips in abduction in late cocking (to ~83°), is back at ~90°
+///   through release, flies up to ~109° 50 ms after it and comes back;
+/// - trunk flexion and horizontal adduction carry the arm through release
+///   and decelerate it over the next ~100 ms: the ~1300 N distraction.
+///
+/// The elbow's and the abduction's style-dependent transitions are added by
+/// [`Gesture::pitch`] from the athlete's [`PitchStyle`].
+pub const PITCH_FAST: [Step; 22] = [
+    (WR_FLEX, 0.1918, 0.0304, -39.53),
+    (PELVIS_YAW, -0.1028, 0.2597, 78.77),
+    (TRUNK_ROT, -0.3825, 0.6012, -20.94),
+    (TRUNK_ROT, -0.0637, 0.2030, 28.17),
+    (TRUNK_FLEX, -0.0892, 0.1747, -30.34),
+    (TRUNK_FLEX, -0.0459, 0.0789, -9.80),
+    (TRUNK_BEND, -0.0317, 0.0518, -5.14),
+    (SH_ROT, -0.0967, 0.2749, -82.90),
+    (SH_ROT, -0.0144, 0.0753, 21.55),
+    (SH_ROT, -0.0023, 0.0544, 116.57),
+    (SH_PLANE, 0.0239, 0.0417, 21.21),
+    (SH_PLANE, 0.0510, 0.1045, 61.68),
+    (WR_FLEX, 0.0031, 0.1391, 75.90),
+    (EL_PRO, -0.0073, 0.0479, 74.58),
+    (PELVIS_TILT, -0.0496, 0.1388, -15.15),
+    (SH_ELEV, -0.1496, 0.0336, 8.34),
+    (SH_ELEV, -0.0475, 0.1151, -9.67),
+    (SH_ELEV, 0.0113, 0.0433, -22.07),
+    (SH_ELEV, 0.0585, 0.0684, 24.89),
+    (EL_FLEX, 0.0128, 0.0490, 16.99),
+    (EL_FLEX, 0.0819, 0.0685, -7.76),
+    (SH_PLANE, 0.0899, 0.0427, 24.77),
 ];
+
+/// The transitions of a pitch's fast phase that do not depend on the
+/// athlete's style: [`PITCH_FAST`] and the elbow extension's centre and
+/// duration (its size is the style's), s from release at intensity 1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PitchTable {
+    /// Coordinate, centre, duration, change (deg).
+    pub fast: Vec<Step>,
+    /// Elbow extension: centre and duration, s.
+    pub extension_s: (f64, f64),
+}
+
+impl Default for PitchTable {
+    fn default() -> Self {
+        Self {
+            fast: PITCH_FAST.to_vec(),
+            extension_s: (-0.0230, 0.0700),
+        }
+    }
+}
+
+/// An athlete's way of throwing, around which each of their pitches is
+/// drawn: two athletes of a marker lab differ by as much as these ranges
+/// (one reaches maximum elbow flexion 58 ms before release, the other
+/// 165 ms; at 150 ms before release their elbows are 87–125° flexed, at
+/// 50 ms within 104–111°), and a pitcher repeats their own within a few
+/// degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PitchStyle {
+    /// Elbow flexion at the end of the wind-up, deg.
+    pub elbow_early_deg: f64,
+    /// Maximum elbow flexion in arm cocking, deg.
+    pub elbow_peak_deg: f64,
+    /// When the elbow is most flexed, s before release.
+    pub elbow_peak_lead_s: f64,
+    /// Elbow flexion 50 ms before release, as extension begins, deg.
+    pub elbow_late_deg: f64,
+    /// Elbow flexion at release, deg.
+    pub elbow_release_deg: f64,
+    /// When the elbow extends, later (+) or earlier than the mean pitch, s.
+    pub extension_shift_s: f64,
+    /// How much more (+) or less the elbow settles after its re-flexion than
+    /// the mean pitch, 100 ms after release, deg.
+    pub elbow_settle_deg: f64,
+    /// Abduction through arm cocking, deg.
+    pub abduction_deg: f64,
+    /// Front-foot plant, s before release.
+    pub foot_plant_lead_s: f64,
+}
+
+impl Default for PitchStyle {
+    /// The mean of the recorded fastballs.
+    fn default() -> Self {
+        Self {
+            elbow_early_deg: 103.0,
+            elbow_peak_deg: 112.0,
+            elbow_peak_lead_s: 0.11,
+            elbow_late_deg: 107.7,
+            elbow_release_deg: 23.0,
+            extension_shift_s: 0.0,
+            elbow_settle_deg: 0.0,
+            abduction_deg: 93.0,
+            foot_plant_lead_s: 0.164,
+        }
+    }
+}
+
+impl PitchStyle {
+    /// This style as one pitch repeats it: the elbow ±5° early, ±3° at its
+    /// peak, ±1.5° as extension begins, ±2° at release, ±3° as it settles,
+    /// its peak ±15 ms, extension ±3 ms, abduction ±1.5° and foot plant ±5 ms (uniform, times
+    /// `scale`; 0 repeats the style exactly).
+    pub fn varied(self, seed: u64, scale: f64) -> Self {
+        if scale <= 0.0 {
+            return self;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5354_594c_4550_4954);
+        let mut u = |half: f64| scale * half * (rng.random::<f64>() * 2.0 - 1.0);
+        Self {
+            elbow_early_deg: self.elbow_early_deg + u(5.0),
+            elbow_peak_deg: self.elbow_peak_deg + u(3.0),
+            elbow_peak_lead_s: self.elbow_peak_lead_s + u(0.015),
+            elbow_late_deg: self.elbow_late_deg + u(1.5),
+            elbow_release_deg: self.elbow_release_deg + u(2.0),
+            extension_shift_s: self.extension_shift_s + u(0.003),
+            elbow_settle_deg: self.elbow_settle_deg + u(3.0),
+            abduction_deg: self.abduction_deg + u(1.5),
+            foot_plant_lead_s: self.foot_plant_lead_s + u(0.005),
+        }
+    }
+
+    /// An athlete's style drawn around the mean with the recorded athletes'
+    /// spreads (elbow after the wind-up ±15°, its peak 3–19° above both
+    /// neighbours and 55–170 ms before release, ±2° as extension begins,
+    /// extension ±4 ms, release flexion ±3.5°, settling ±7°, abduction ±3°;
+    /// normal, clamped at 2 sd) and the published stride's (foot plant 164 ± 17 ms before
+    /// release).
+    pub fn draw(seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut normal = |sd: f64| {
+            let z: f64 = rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut rng);
+            sd * z.clamp(-2.0, 2.0)
+        };
+        let m = Self::default();
+        let early = m.elbow_early_deg + normal(15.0);
+        let late = m.elbow_late_deg + normal(2.0);
+        let above = 3.0 + normal(8.0).abs();
+        let release = m.elbow_release_deg + normal(3.5);
+        let shift = normal(0.004);
+        let settle = normal(7.0);
+        let abduction = m.abduction_deg + normal(3.0);
+        let plant = m.foot_plant_lead_s + normal(0.017);
+        let lead = 0.055 + 0.115 * rng.random::<f64>();
+        Self {
+            elbow_early_deg: early,
+            elbow_peak_deg: early.max(late) + above,
+            elbow_peak_lead_s: lead,
+            elbow_late_deg: late,
+            elbow_release_deg: release,
+            extension_shift_s: shift,
+            elbow_settle_deg: settle,
+            abduction_deg: abduction,
+            foot_plant_lead_s: plant,
+        }
+    }
+}
 
 /// Coordinates the pitch's recovery brings back to the set position.
 const PITCH_RECOVERED: [usize; 12] = [
@@ -248,33 +394,89 @@ const PITCH_RECOVERED: [usize; 12] = [
 ];
 
 impl Gesture {
-    /// A fastball pitch whose ball release is at `release_s`.
+    /// A fastball pitch whose ball release is at `release_s`, in the style
+    /// of `p.style` (the mean style when unset), varied by `seed`.
     pub fn pitch(release_s: f64, p: &GestureParams, seed: u64) -> Self {
+        Self::pitch_with(&PitchTable::default(), release_s, p, seed)
+    }
+
+    /// [`Gesture::pitch`] from another table of transitions: what the
+    /// `tune_pitch` example searches over.
+    pub fn pitch_with(table: &PitchTable, release_s: f64, p: &GestureParams, seed: u64) -> Self {
+        let style = p
+            .style
+            .unwrap_or_default()
+            .varied(seed, p.variability / GestureParams::default().variability);
         let mut b = Build::new(rest_pose(), release_s, seed, p.variability);
         let k = b.time / p.intensity.max(0.05); // fast-phase duration factor
         let s = b.time * p.duration_scale.max(0.1); // slow-phase factor
+        let rest = rest_pose();
+        b.exact(
+            SH_ELEV,
+            -0.65 * s,
+            0.6 * s,
+            -(style.abduction_deg + rest[SH_ELEV]),
+        );
+        b.exact(
+            EL_FLEX,
+            -0.65 * s,
+            0.6 * s,
+            style.elbow_early_deg - rest[EL_FLEX],
+        );
         for (dof, mid, dur, delta) in PITCH_WINDUP {
             b.tr(dof, mid * s, dur * s, delta);
         }
-        for (dof, mid, dur, delta) in PITCH_FAST {
+        for &(dof, mid, dur, delta) in &table.fast {
             b.tr(dof, mid * k, dur * k, delta);
         }
+        // The elbow: flexed further in cocking up to its peak, easing off to
+        // where extension begins, then extended to its release angle (and
+        // re-flexed by the table's follow-through).
+        let lead = style.elbow_peak_lead_s.max(0.055);
+        let peak = style.elbow_peak_deg;
+        b.exact(
+            EL_FLEX,
+            -(lead + 0.05) * k,
+            0.1 * k,
+            peak - style.elbow_early_deg,
+        );
+        let ease = (lead - 0.05).max(0.01);
+        b.exact(
+            EL_FLEX,
+            -(0.05 + 0.5 * ease) * k,
+            ease * k,
+            style.elbow_late_deg - peak,
+        );
+        let (mid, dur) = table.extension_s;
+        let mid = mid + style.extension_shift_s;
+        b.exact(
+            EL_FLEX,
+            mid * k,
+            dur * k,
+            style.elbow_release_deg - style.elbow_late_deg,
+        );
+        b.exact(EL_FLEX, 0.075 * k, 0.05 * k, style.elbow_settle_deg);
         // Recovery to the set position.
         let rec = 0.45 + 0.5 * s;
         for d in PITCH_RECOVERED {
             b.back(d, rec + 0.25 * s, 0.8 * s);
         }
-        let stride = 0.6;
+        // The stride: the pelvis travels towards the plate and drops onto
+        // the front leg, lands at foot plant (a short deceleration of its
+        // fall), then rides over the braced leg through release.
+        let plant = release_s - style.foot_plant_lead_s * k;
+        let (stride_m, over_m, drop_m, landing_m) = (0.6, 0.25, 0.06, 0.015);
+        let back = release_s + rec + 0.25 * s;
         let base = [
             Track::constant(0.0),
-            Track::constant(0.0),
             Track::constant(0.0)
-                .then(Transition::centred(release_s - 0.224 * k, 0.56 * k, stride))
-                .then(Transition::centred(
-                    release_s + rec + 0.25 * s,
-                    1.0 * s,
-                    -stride,
-                )),
+                .then(Transition::centred(plant - 0.15 * k, 0.3 * k, -drop_m))
+                .then(Transition::centred(plant, 0.06 * k, -landing_m))
+                .then(Transition::centred(back, 1.0 * s, drop_m + landing_m)),
+            Track::constant(0.0)
+                .then(Transition::centred(plant - 0.15 * k, 0.5 * k, stride_m))
+                .then(Transition::centred(plant + 0.09 * k, 0.35 * k, over_m))
+                .then(Transition::centred(back, 1.0 * s, -(stride_m + over_m))),
         ];
         let start = b
             .coords
@@ -302,6 +504,7 @@ impl Gesture {
                 start_s: start,
                 peak_s: peak,
                 release_s: Some(release_s),
+                foot_plant_s: Some(plant),
                 end_s: end,
             },
         }
@@ -347,6 +550,7 @@ impl Gesture {
                 start_s: spans.iter().fold(f64::INFINITY, |a, s| a.min(s.0)),
                 peak_s: contact_s,
                 release_s: None,
+                foot_plant_s: None,
                 end_s: spans.iter().fold(f64::NEG_INFINITY, |a, s| a.max(s.1)),
             },
         }
@@ -380,6 +584,7 @@ impl Gesture {
                 start_s: spans.iter().fold(f64::INFINITY, |a, s| a.min(s.0)),
                 peak_s: start_s + 2.1 * s,
                 release_s: None,
+                foot_plant_s: None,
                 end_s: spans.iter().fold(f64::NEG_INFINITY, |a, s| a.max(s.1)),
             },
         }

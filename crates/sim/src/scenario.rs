@@ -5,7 +5,7 @@
 use crate::body::{Anthropometrics, BspTable, Segment};
 use crate::chain::LinkKin;
 use crate::compass::Hmc6343;
-use crate::gesture::{Gesture, GestureKind, GestureParams};
+use crate::gesture::{Gesture, GestureKind, GestureParams, PitchStyle};
 use crate::log::{BaseEvent, LogConfig, NodeLog, write_node_log};
 use crate::profile::Transition;
 use crate::sensor::{
@@ -128,15 +128,24 @@ impl Scenario {
     pub fn build(&self) -> Session {
         let model = Arc::new(AthleteModel::new(self.athlete, self.table, self.hand));
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        // One athlete, one way of pitching: drawn from the seed unless given.
+        let params = GestureParams {
+            style: Some(
+                self.params
+                    .style
+                    .unwrap_or_else(|| PitchStyle::draw(self.seed)),
+            ),
+            ..self.params
+        };
         let mut gestures = Vec::new();
         let mut t = self.lead_in_s;
         for kind in &self.gestures {
             let gseed = rng.random::<u64>();
             // Build once at 0 to learn the lead from start to the anchor.
             let at = |anchor: f64| match kind {
-                GestureKind::Pitch => Gesture::pitch(anchor, &self.params, gseed),
-                GestureKind::Swing => Gesture::swing(anchor, &self.params, gseed),
-                GestureKind::ArmRoll => Gesture::arm_roll(anchor, &self.params, gseed),
+                GestureKind::Pitch => Gesture::pitch(anchor, &params, gseed),
+                GestureKind::Swing => Gesture::swing(anchor, &params, gseed),
+                GestureKind::ArmRoll => Gesture::arm_roll(anchor, &params, gseed),
             };
             let probe = at(0.0);
             let g = at(t - probe.instants.start_s);

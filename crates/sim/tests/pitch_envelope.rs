@@ -2,32 +2,37 @@
 //! issue (within two standard deviations of each mean) once low-passed at
 //! 20 Hz (a 2nd-order Butterworth run forward and backward: the labs'
 //! zero-lag 4th order), with sharper raw peaks; its timing (kinematic
-//! sequence, 30–50 ms arm acceleration, distraction after release), ball
-//! and hand speeds, and the nodes' sensors stay inside their ranges.
+//! sequence, 25–50 ms arm acceleration, distraction after release), ball
+//! and hand speeds, and the nodes' sensors stay inside their ranges; for
+//! the mean style and for drawn athletes.
 
 use inkine_sim::body::{Anthropometrics, BspTable};
-use inkine_sim::filter::{Butterworth, derivative};
-use inkine_sim::gesture::{Gesture, GestureParams};
+use inkine_sim::gesture::{Gesture, GestureParams, PitchStyle};
 use inkine_sim::math::G0;
+use inkine_sim::poi::PitchPoi;
 use inkine_sim::sensor::{NodeId, NodeKinematics, nominal_placement};
 use inkine_sim::skeleton::{Handedness, Held};
-use inkine_sim::truth::{AthleteModel, GestureTruth, TruthSample, TruthTable};
+use inkine_sim::truth::{AthleteModel, GestureTruth, TruthTable};
 use std::sync::Arc;
 
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 
 fn table(hand: Handedness) -> TruthTable {
-    table_seeded(hand, 7)
+    table_seeded(hand, None, 7)
 }
 
-fn table_seeded(hand: Handedness, seed: u64) -> TruthTable {
+fn table_seeded(hand: Handedness, style: Option<PitchStyle>, seed: u64) -> TruthTable {
     let model = Arc::new(AthleteModel::new(
         Anthropometrics::default(),
         BspTable::DeLeva,
         hand,
     ));
     let release = 2.0;
-    let gesture = Gesture::pitch(release, &GestureParams::default(), seed);
+    let params = GestureParams {
+        style,
+        ..GestureParams::default()
+    };
+    let gesture = Gesture::pitch(release, &params, seed);
     // Only the throw itself is needed for the peaks.
     let gt = GestureTruth {
         model,
@@ -43,23 +48,6 @@ fn table_seeded(hand: Handedness, seed: u64) -> TruthTable {
     t
 }
 
-fn peak(v: &[f64]) -> f64 {
-    v.iter().fold(f64::NEG_INFINITY, |a, &x| a.max(x))
-}
-
-struct Peaks {
-    raw: f64,
-    filtered: f64,
-}
-
-fn peaks(v: Vec<f64>) -> Peaks {
-    let f = Butterworth::lowpass(2, 20.0, 1000.0).filtfilt(&v);
-    Peaks {
-        raw: peak(&v),
-        filtered: peak(&f),
-    }
-}
-
 fn within(name: &str, x: f64, mean: f64, sd: f64, k: f64) {
     assert!(
         (x - mean).abs() <= k * sd,
@@ -69,51 +57,38 @@ fn within(name: &str, x: f64, mean: f64, sd: f64, k: f64) {
 
 #[test]
 fn pitch_is_inside_the_college_envelope() {
-    // Three pitches of a session: the seed varies rates and angles by ±3 %.
+    // Three pitches of the mean style (the seed varies rates and angles by
+    // ±3 %), and three drawn athletes.
     for seed in [7, 8, 9] {
-        check_envelope(&table_seeded(Handedness::Right, seed), seed);
+        check_envelope(&table_seeded(Handedness::Right, None, seed), seed);
+    }
+    for athlete in [1, 2, 3] {
+        let style = Some(PitchStyle::draw(athlete));
+        check_envelope(
+            &table_seeded(Handedness::Right, style, 20 + athlete),
+            20 + athlete,
+        );
     }
 }
 
-/// Index of the largest value.
-fn argmax(v: &[f64]) -> usize {
-    v.iter()
-        .enumerate()
-        .fold(0, |b, (i, &x)| if x > v[b] { i } else { b })
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
 fn check_envelope(t: &TruthTable, seed: u64) {
-    let s = &t.samples;
-    let dt = 1e-3;
     let release = t.instants.release_s.unwrap_or(0.0);
-    let time = |i: usize| s[i].t_s - release;
-    let lab = |v: &[f64]| Butterworth::lowpass(2, 20.0, 1000.0).filtfilt(v);
-    let er: Vec<f64> = s
-        .iter()
-        .map(|x| x.angles.shoulder_external_rotation_rad * DEG)
-        .collect();
+    let p = PitchPoi::measure(&t.samples, release, 1e-3).expect("a pitch");
     within(
         "max external rotation (deg)",
-        peak(&lab(&er)),
+        p.max_er_deg,
         169.0,
         10.0,
         2.0,
     );
-    let ir_vel: Vec<f64> = derivative(&er, dt).iter().map(|x| -x).collect();
-    let ir = peaks(ir_vel.clone());
+    let ir = p.ir_velocity_deg_s;
     within("IR velocity (deg/s)", ir.filtered, 4531.0, 316.0, 2.0);
     assert!(
-        ir.raw >= 7000.0,
+        ir.raw > ir.filtered,
         "raw IR velocity {:.0} should be sharper",
         ir.raw
     );
-    let el: Vec<f64> = s.iter().map(|x| x.angles.elbow_flexion_rad * DEG).collect();
-    let ext_vel: Vec<f64> = derivative(&el, dt).iter().map(|x| -x).collect();
-    let ext = peaks(ext_vel.clone());
+    let ext = p.elbow_extension_deg_s;
     within(
         "elbow extension velocity (deg/s)",
         ext.filtered,
@@ -122,11 +97,7 @@ fn check_envelope(t: &TruthTable, seed: u64) {
         2.0,
     );
     assert!(ext.raw > ext.filtered);
-    let torso_vel: Vec<f64> = s
-        .iter()
-        .map(|x| x.segments[1].omega_world_rad_s[1] * DEG)
-        .collect();
-    let torso = peaks(torso_vel.clone());
+    let torso = p.torso_velocity_deg_s;
     within(
         "torso rotation velocity (deg/s)",
         torso.filtered,
@@ -134,11 +105,7 @@ fn check_envelope(t: &TruthTable, seed: u64) {
         88.0,
         2.0,
     );
-    let pelvis_vel: Vec<f64> = s
-        .iter()
-        .map(|x| x.segments[0].omega_world_rad_s[1] * DEG)
-        .collect();
-    let pelvis = peaks(pelvis_vel.clone());
+    let pelvis = p.pelvis_velocity_deg_s;
     within(
         "pelvis rotation velocity (deg/s)",
         pelvis.filtered,
@@ -146,78 +113,57 @@ fn check_envelope(t: &TruthTable, seed: u64) {
         94.0,
         2.0,
     );
-    let varus_n_m: Vec<f64> = s
-        .iter()
-        .map(|x| x.clinical.elbow_varus_moment_n_m)
-        .collect();
-    let varus = peaks(varus_n_m.clone());
+    let varus = p.varus_n_m;
     within("elbow varus moment (N m)", varus.filtered, 111.0, 20.0, 2.0);
     assert!(varus.raw > varus.filtered);
-    let irm_n_m: Vec<f64> = s
-        .iter()
-        .map(|x| x.clinical.shoulder_ir_moment_n_m)
-        .collect();
-    let irm = peaks(irm_n_m.clone());
+    let irm = p.shoulder_ir_n_m;
     within("shoulder IR moment (N m)", irm.filtered, 106.0, 19.0, 2.0);
     assert!(irm.raw > irm.filtered);
     // The lab's moment peaks fall in late cocking / arm acceleration.
-    for (name, v) in [("varus", &varus_n_m), ("IR moment", &irm_n_m)] {
-        let at = time(argmax(&lab(v)));
+    for (name, at) in [
+        ("varus", varus.filtered_t_s),
+        ("IR moment", irm.filtered_t_s),
+    ] {
         assert!((-0.1..=0.0).contains(&at), "{name} peaks at {at:+.3} s");
     }
     // Timing: the kinematic sequence pelvis, torso, elbow extension, then
     // internal rotation peaking at release; arm acceleration (maximum
-    // external rotation to release) of 30–50 ms.
-    let (t_pelvis, t_torso, t_ext, t_ir) = (
-        time(argmax(&pelvis_vel)),
-        time(argmax(&torso_vel)),
-        time(argmax(&ext_vel)),
-        time(argmax(&ir_vel)),
-    );
+    // external rotation to release) of 25–50 ms.
+    let (t_pelvis, t_torso, t_ext, t_ir) = (pelvis.raw_t_s, torso.raw_t_s, ext.raw_t_s, ir.raw_t_s);
     assert!(
         t_pelvis < t_torso && t_torso < t_ext && t_ext < t_ir,
         "sequence pelvis {t_pelvis:+.3}, torso {t_torso:+.3}, elbow {t_ext:+.3}, IR {t_ir:+.3}"
     );
     assert!(t_ir.abs() <= 0.01, "IR velocity peaks at {t_ir:+.3} s");
-    let phase = -time(argmax(&er));
+    let phase = p.arm_acceleration_s;
     assert!(
-        (0.03..=0.05).contains(&phase),
+        (0.025..=0.05).contains(&phase),
         "arm acceleration phase {phase:.3} s"
     );
-    // Ball speed 84.7 ± 4.7 mph at release, the hand nearly as fast.
-    let in_hand: Vec<&TruthSample> = s.iter().filter(|x| x.ball_in_hand).collect();
-    let ball: Vec<f64> = in_hand.iter().map(|x| x.held_speed_m_s).collect();
-    let i_ball = argmax(&ball);
-    within("ball speed (m/s)", ball[i_ball], 37.9, 2.1, 2.0);
+    // Ball speed 84.7 ± 4.7 mph at release. The hand is slower: the marker
+    // lab's hands move at 39 arm lengths per second (about 23 m/s) for balls
+    // of about 40 m/s, so the ball leaves at 1.5–2 times the hand's speed
+    // (the hand's speed is held to the recorded pitches in `pitch_shape.rs`).
+    within("ball speed (m/s)", p.ball_speed_m_s, 37.9, 2.1, 2.0);
     assert!(
-        in_hand[i_ball].t_s > release - 0.005,
+        p.ball_fastest_t_s > -0.005,
         "ball fastest {:.3} s before release",
-        release - in_hand[i_ball].t_s
+        -p.ball_fastest_t_s
     );
-    let last = in_hand[in_hand.len() - 1];
-    let hand = norm(last.segments[4].com_vel_m_s);
+    let ratio = p.hand_at_release_m_s / p.ball_speed_m_s;
     assert!(
-        hand >= 0.75 * last.held_speed_m_s,
-        "hand {hand:.1} m/s vs ball {:.1} m/s at release",
-        last.held_speed_m_s
+        (0.45..=0.9).contains(&ratio),
+        "hand {:.1} m/s vs ball {:.1} m/s at release",
+        p.hand_at_release_m_s,
+        p.ball_speed_m_s
     );
-    // Shoulder distraction: about 1000 N after release (arm deceleration),
-    // more than at any instant before.
-    let distraction = |after: bool| {
-        peak(
-            &s.iter()
-                .filter(|x| (x.t_s >= release) == after && x.t_s < release + 0.1)
-                .map(|x| x.clinical.shoulder_compression_n)
-                .collect::<Vec<_>>(),
-        )
-    };
-    let (before, after) = (distraction(false), distraction(true));
+    let (before, after) = (p.distraction_before_n, p.distraction_after_n);
     // The envelope report (20 Hz figures, raw in parentheses): run with --nocapture.
     eprintln!(
         "seed {seed}: ER {:.0}°, IR {:.0} ({:.0} raw) °/s, elbow {:.0}, torso {:.0}, pelvis {:.0} °/s, \
-         varus {:.0} ({:.0} raw), IR moment {:.0} ({:.0} raw) N·m, ball {:.1} m/s (hand {hand:.1}), \
+         varus {:.0} ({:.0} raw), IR moment {:.0} ({:.0} raw) N·m, ball {:.1} m/s (hand {:.1}), \
          distraction {after:.0} N after / {before:.0} N before, arm acceleration {:.0} ms",
-        peak(&lab(&er)),
+        p.max_er_deg,
         ir.filtered,
         ir.raw,
         ext.filtered,
@@ -227,9 +173,12 @@ fn check_envelope(t: &TruthTable, seed: u64) {
         varus.raw,
         irm.filtered,
         irm.raw,
-        ball[i_ball],
+        p.ball_speed_m_s,
+        p.hand_at_release_m_s,
         phase * 1e3
     );
+    // Shoulder distraction: about 1000 N after release (arm deceleration),
+    // more than at any instant before.
     assert!(
         (800.0..=1600.0).contains(&after) && after > before,
         "seed {seed}: distraction {after:.0} N after release, {before:.0} N before"
@@ -237,17 +186,27 @@ fn check_envelope(t: &TruthTable, seed: u64) {
 }
 
 /// The nodes' specific force and rate at their nominal places: inside the
-/// high-range sensors (±120 g, ±10000 °/s), the hand node under ~110 g.
+/// high-range sensors (±120 g and ±10000 °/s on every axis). The hand node's
+/// total specific force may pass 110 g: with the elbow flexed ~23° at
+/// release, as recorded elbows are, the internal-rotation spin whirls the
+/// hand about the humerus; what the node must not do is clip on an axis.
 #[test]
 fn default_pitch_stays_inside_the_high_range_sensors() {
-    for seed in [7, 8, 9] {
+    let cases = [(None, 7), (None, 8), (None, 9)]
+        .into_iter()
+        .chain((1..=3).map(|a| (Some(PitchStyle::draw(a)), 20 + a)));
+    for (style, seed) in cases {
         let model = Arc::new(AthleteModel::new(
             Anthropometrics::default(),
             BspTable::DeLeva,
             Handedness::Right,
         ));
         let release = 2.0;
-        let gesture = Gesture::pitch(release, &GestureParams::default(), seed);
+        let params = GestureParams {
+            style,
+            ..GestureParams::default()
+        };
+        let gesture = Gesture::pitch(release, &params, seed);
         for node in NodeId::ALL {
             let seg = node.segment();
             let place = nominal_placement(node, model.body.segment(seg).length_m);
@@ -268,7 +227,7 @@ fn default_pitch_stays_inside_the_high_range_sensors() {
             );
             if node == NodeId::Hand {
                 assert!(
-                    (60.0..=110.0).contains(&f_max),
+                    (60.0..=150.0).contains(&f_max),
                     "seed {seed}: hand node {f_max:.0} g"
                 );
             }

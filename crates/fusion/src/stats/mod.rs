@@ -342,6 +342,8 @@ fn metrics(
         .map(|k| mirror * sh.moment_world_n_m[k].dot(&y_h(k)))
         .collect());
     let distraction = lp((0..n).map(|k| sh.force_world_n[k].dot(&y_h(k))).collect());
+    let release =
+        release_index.unwrap_or_else(|| argmax((0..n).map(|k| speed(out, skeleton, hand, k))).1);
     Some(PitchMetrics {
         max_external_rotation_rad: argmax(er.iter().enumerate().map(|(k, &v)| mask(k, v))),
         peak_internal_rotation_velocity_rad_s: argmax(
@@ -350,9 +352,61 @@ fn metrics(
         peak_elbow_varus_n_m: argmax(varus.into_iter()),
         peak_shoulder_internal_rotation_n_m: argmax(internal_rotation.into_iter()),
         peak_shoulder_distraction_n: argmax(distraction.into_iter()),
-        ball_release_index: release_index
-            .unwrap_or_else(|| argmax((0..n).map(|k| speed(out, skeleton, hand, k))).1),
+        ball_release_index: release,
     })
+}
+
+/// Where [`foot_plant_index`] looks, s before release: the published stride puts
+/// foot plant 164 ± 17 ms before it.
+pub const FOOT_PLANT_WINDOW_S: (f64, f64) = (0.35, 0.05);
+
+/// The smallest upward acceleration of the pelvis that counts as a landing, m/s².
+pub const FOOT_PLANT_MIN_M_S2: f64 = 5.0;
+
+/// Front-foot plant of a pitch from the pelvis node alone (no leg segments): the
+/// pelvis falls onto the front leg and is stopped by it, so its vertical acceleration
+/// turns from downward to upward at contact and peaks just after. The sample returned
+/// is that turn, before the largest upward acceleration of the waist node (its
+/// specific force in world plus gravity, low-passed at 30 Hz) within
+/// [`FOOT_PLANT_WINDOW_S`] before `release`; `None` without a waist node, with too
+/// few samples, or when no upward acceleration of [`FOOT_PLANT_MIN_M_S2`] is seen
+/// there (no stride, or a node that missed it).
+pub fn foot_plant_index(
+    skeleton: &Skeleton,
+    input: &GestureInput,
+    release: usize,
+) -> Option<usize> {
+    let waist = skeleton.index_of(SegmentKind::Waist)?;
+    let node = input.nodes.get(waist)?;
+    let dt = input.sample_period_s;
+    let n = node
+        .specific_force_node_m_s2
+        .len()
+        .min(node.orientation.len());
+    if n < 5 || dt <= 0.0 {
+        return None;
+    }
+    let g = skeleton.gravity_world_m_s2;
+    let up = -g.try_normalize(1e-9)?;
+    let a_up: Vec<f64> = (0..n)
+        .map(|k| (node.orientation[k] * node.specific_force_node_m_s2[k] + g).dot(&up))
+        .collect();
+    let a_up = low_pass(a_up, dt, Some(30.0));
+    let before = |s: f64| release.saturating_sub((s / dt).round() as usize);
+    let (lo, hi) = (
+        before(FOOT_PLANT_WINDOW_S.0),
+        before(FOOT_PLANT_WINDOW_S.1).min(n - 1),
+    );
+    let peak = (lo..=hi).max_by(|&a, &b| a_up[a].total_cmp(&a_up[b]))?;
+    if a_up[peak] < FOOT_PLANT_MIN_M_S2 {
+        return None;
+    }
+    Some(
+        (lo..peak)
+            .rev()
+            .find(|&k| a_up[k] <= 0.0)
+            .map_or(lo, |k| k + 1),
+    )
 }
 
 /// SESSION_METADATA: statistics over a session's swings.

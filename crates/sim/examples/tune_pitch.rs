@@ -1,0 +1,235 @@
+//! Searches the fast-phase table of the parametric pitch so that it meets,
+//! at once, the published college envelope (`tests/pitch_envelope.rs`), the
+//! marker-lab curves, timing and speeds (`tests/pitch_shape.rs`) and the
+//! high-range sensors' ±120 g at every node. A seeded hill climb over each
+//! row's centre, duration and size; it prints the best table as Rust, to
+//! paste into `src/gesture.rs`. The tests, not this search, are the
+//! contract: a table is only kept when they pass.
+//!
+//! `cargo run --release -p inkine-sim --example tune_pitch -- [iterations]`
+use inkine_sim::body::{Anthropometrics, BspTable};
+use inkine_sim::gesture::{Gesture, GestureParams, PitchStyle, PitchTable};
+use inkine_sim::landmarks::PitchShape;
+use inkine_sim::math::G0;
+use inkine_sim::poi::PitchPoi;
+use inkine_sim::sensor::{NodeId, NodeKinematics, nominal_placement};
+use inkine_sim::skeleton::{Handedness, Held};
+use inkine_sim::truth::{AthleteModel, GestureTruth};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+
+const TIMES_S: [f64; 8] = [-0.2, -0.15, -0.1, -0.05, -0.03, 0.0, 0.05, 0.1];
+const ELBOW: [(f64, f64, f64); 8] = [
+    (106.5, 91.0, 118.0),
+    (109.8, 87.0, 125.0),
+    (107.1, 92.0, 119.0),
+    (107.7, 104.0, 111.0),
+    (86.2, 79.0, 91.0),
+    (23.4, 18.0, 29.0),
+    (41.1, 38.0, 44.0),
+    (33.5, 20.0, 40.0),
+];
+const ABD: [(f64, f64, f64); 8] = [
+    (93.1, 89.0, 96.0),
+    (90.1, 86.0, 93.0),
+    (82.9, 81.0, 85.0),
+    (86.8, 85.0, 89.0),
+    (90.7, 89.0, 93.0),
+    (90.5, 86.0, 99.0),
+    (109.0, 103.0, 116.0),
+    (90.3, 86.0, 98.0),
+];
+
+/// Squared excess of a z-score beyond `free` standard deviations.
+fn z(x: f64, mean: f64, sd: f64, free: f64) -> f64 {
+    let e = ((x - mean).abs() / sd - free).max(0.0);
+    e * e
+}
+
+fn band(x: f64, (mean, lo, hi): (f64, f64, f64)) -> f64 {
+    let half = 0.5 * (hi - lo);
+    // Aim inside the band with a margin, so pitch-to-pitch variation stays in.
+    let (lo, hi) = (lo + 0.2 * half, hi - 0.2 * half);
+    let out = if x < lo {
+        (lo - x) / half
+    } else if x > hi {
+        (x - hi) / half
+    } else {
+        0.0
+    };
+    10.0 * out * out + 0.3 * ((x - mean) / half).powi(2)
+}
+
+fn loss(model: &Arc<AthleteModel>, table: &PitchTable, verbose: bool) -> f64 {
+    let cases = [
+        (None, 7),
+        (None, 8),
+        (None, 9),
+        (None, 10),
+        (None, 11),
+        (Some(PitchStyle::draw(1)), 21),
+        (Some(PitchStyle::draw(2)), 22),
+        (Some(PitchStyle::draw(3)), 23),
+    ];
+    let mut total = 0.0;
+    for (style, seed) in cases {
+        let release = 2.0;
+        let p = GestureParams {
+            style,
+            ..GestureParams::default()
+        };
+        let gt = GestureTruth {
+            model: model.clone(),
+            gesture: Gesture::pitch_with(table, release, &p, seed),
+            index: 0,
+            held: Held::Ball { release_s: release },
+            margin_s: 0.0,
+        };
+        let samples: Vec<_> = (-400..=200)
+            .map(|k| gt.at(release + k as f64 * 1e-3))
+            .collect();
+        let (Ok(shape), Ok(poi)) = (
+            PitchShape::measure(&samples, release),
+            PitchPoi::measure(&samples, release, 1e-3),
+        ) else {
+            return f64::INFINITY;
+        };
+        let mut l = 0.0;
+        // Only the mean style is held to the recorded band at every time; a
+        // drawn athlete is held to the envelope, speeds and sensors.
+        let curve_weight = if style.is_none() { 1.0 } else { 0.0 };
+        l += z(poi.max_er_deg, 169.0, 10.0, 1.0);
+        l += z(poi.ir_velocity_deg_s.filtered, 4531.0, 316.0, 1.0);
+        l += z(poi.elbow_extension_deg_s.filtered, 2465.0, 239.0, 1.0);
+        l += z(poi.torso_velocity_deg_s.filtered, 1055.0, 88.0, 1.0);
+        l += z(poi.pelvis_velocity_deg_s.filtered, 752.0, 94.0, 1.0);
+        l += z(poi.varus_n_m.filtered, 111.0, 20.0, 1.0);
+        l += z(poi.shoulder_ir_n_m.filtered, 106.0, 19.0, 1.0);
+        l += 3.0 * z(poi.ball_speed_m_s, 37.9, 2.1, 0.5);
+        l += z(poi.ir_velocity_deg_s.raw_t_s, 0.0, 0.005, 1.0);
+        l += z(poi.varus_n_m.filtered_t_s, -0.05, 0.025, 1.0);
+        l += z(poi.shoulder_ir_n_m.filtered_t_s, -0.05, 0.025, 1.0);
+        l += z(poi.distraction_after_n, 1200.0, 200.0, 1.0);
+        l += 10.0 * ((-0.003 - poi.ball_fastest_t_s) / 0.001).max(0.0).powi(2);
+        l += 5.0
+            * ((poi.distraction_before_n + 100.0 - poi.distraction_after_n) / 100.0)
+                .max(0.0)
+                .powi(2);
+        l += z(shape.mer_to_release_s, 0.031, 0.002, 0.5);
+        l += z(shape.elbow.arm_lengths_per_s, 23.9, 0.6, 3.0);
+        l += z(shape.elbow.t_from_release_s, -0.061, 0.008, 1.0);
+        l += z(shape.wrist.arm_lengths_per_s, 32.4, 0.8, 3.0);
+        l += z(shape.hand.arm_lengths_per_s, 39.1, 1.0, 3.0);
+        l += z(shape.wrist.t_from_release_s, -0.0125, 0.0025, 1.0);
+        l += z(shape.hand.t_from_release_s, -0.0125, 0.0025, 1.0);
+        for (i, &t) in TIMES_S.iter().enumerate() {
+            l += curve_weight * band(shape.elbow_flexion_at(t).unwrap_or(0.0), ELBOW[i]);
+            l += curve_weight * band(shape.abduction_at(t).unwrap_or(0.0), ABD[i]);
+        }
+        // No coordinate but the humeral rotation spins faster than ~3500 °/s.
+        for &(dof, _, dur, delta) in &table.fast {
+            let rate = delta.abs() * 630.0 / 256.0 / dur;
+            if dof != inkine_sim::gesture::dof::SH_ROT {
+                l += ((rate - 3500.0) / 500.0).max(0.0).powi(2);
+            }
+        }
+        let mut g = Vec::new();
+        for node in NodeId::ALL {
+            let seg = node.segment();
+            let place = nominal_placement(node, model.body.segment(seg).length_m);
+            let (mut axis, mut w) = (0.0f64, 0.0f64);
+            for k in (-150..=150).step_by(2) {
+                let kin = model.kinematics(&gt.gesture, release + k as f64 * 1e-3);
+                let nk = NodeKinematics::from_link(&kin[seg.index()], &place, &model.gravity_m_s2);
+                axis = axis.max(nk.specific_force_node_m_s2.amax() / G0);
+                w = w.max(nk.omega_node_rad_s.amax().to_degrees());
+            }
+            l += 10.0 * ((axis - 105.0) / 5.0).max(0.0).powi(2);
+            l += 10.0 * ((w - 9000.0) / 500.0).max(0.0).powi(2);
+            g.push(axis);
+        }
+        if verbose {
+            eprintln!(
+                "ER {:.0} IR {:.0}/{:.0} ext {:.0} torso {:.0} pelvis {:.0} varus {:.0}@{:.0} irm {:.0}@{:.0} ball {:.1} \
+                 dist {:.0}/{:.0} mer {:.0} elbow {:.1}@{:.0} wrist {:.1}@{:.0} hand {:.1}@{:.0} g {:?}",
+                poi.max_er_deg,
+                poi.ir_velocity_deg_s.filtered,
+                poi.ir_velocity_deg_s.raw,
+                poi.elbow_extension_deg_s.filtered,
+                poi.torso_velocity_deg_s.filtered,
+                poi.pelvis_velocity_deg_s.filtered,
+                poi.varus_n_m.filtered,
+                poi.varus_n_m.filtered_t_s * 1e3,
+                poi.shoulder_ir_n_m.filtered,
+                poi.shoulder_ir_n_m.filtered_t_s * 1e3,
+                poi.ball_speed_m_s,
+                poi.distraction_after_n,
+                poi.distraction_before_n,
+                shape.mer_to_release_s * 1e3,
+                shape.elbow.arm_lengths_per_s,
+                shape.elbow.t_from_release_s * 1e3,
+                shape.wrist.arm_lengths_per_s,
+                shape.wrist.t_from_release_s * 1e3,
+                shape.hand.arm_lengths_per_s,
+                shape.hand.t_from_release_s * 1e3,
+                g.iter().map(|x| x.round()).collect::<Vec<_>>(),
+            );
+        }
+        total += l;
+    }
+    total
+}
+
+fn main() {
+    let iterations: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(2000);
+    let model = Arc::new(AthleteModel::new(
+        Anthropometrics::default(),
+        BspTable::DeLeva,
+        Handedness::Right,
+    ));
+    let mut best = PitchTable::default();
+    let mut best_loss = loss(&model, &best, true);
+    eprintln!("start: {best_loss:.3}");
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let rows = best.fast.len();
+    for it in 0..iterations {
+        let mut cand = best.clone();
+        let scale = if rng.random::<f64>() < 0.7 { 0.05 } else { 0.2 };
+        let n = 1 + (rng.random::<f64>() * 3.0) as usize;
+        for _ in 0..n {
+            let r = (rng.random::<f64>() * (rows + 1) as f64) as usize;
+            let kick = |x: f64, rng: &mut ChaCha8Rng| (rng.random::<f64>() * 2.0 - 1.0) * x;
+            if r == rows {
+                cand.extension_s.0 += kick(0.01 * scale / 0.05, &mut rng);
+                cand.extension_s.1 = (cand.extension_s.1 * (1.0 + kick(scale, &mut rng))).max(0.02);
+            } else {
+                let row = &mut cand.fast[r];
+                match (rng.random::<f64>() * 3.0) as usize {
+                    0 => row.1 += kick(0.02 * scale / 0.05, &mut rng),
+                    1 => row.2 = (row.2 * (1.0 + kick(scale, &mut rng))).max(0.02),
+                    _ => row.3 *= 1.0 + kick(scale, &mut rng),
+                }
+            }
+        }
+        let l = loss(&model, &cand, false);
+        if l < best_loss {
+            best_loss = l;
+            best = cand;
+            eprintln!("{it}: {best_loss:.3}");
+        }
+    }
+    loss(&model, &best, true);
+    println!("pub const PITCH_FAST: [Step; {}] = [", best.fast.len());
+    for (dof, mid, dur, delta) in &best.fast {
+        println!("    ({dof}, {mid:.4}, {dur:.4}, {delta:.2}),");
+    }
+    println!("];");
+    println!(
+        "extension_s: ({:.4}, {:.4})",
+        best.extension_s.0, best.extension_s.1
+    );
+}

@@ -1,0 +1,141 @@
+//! The published points of interest of a pitch, computed from its truth the
+//! way pitching labs compute them: peaks of the curves low-passed at 20 Hz
+//! (a 2nd-order Butterworth run forward and backward, the labs' zero-lag
+//! 4th order), beside the raw peaks, and the timing of the kinematic
+//! sequence. One place, so the envelope test, the shape example and the
+//! tuning of the parametric pitch read the same numbers.
+
+use crate::filter::{Butterworth, derivative};
+use crate::truth::TruthSample;
+
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
+/// A peak before and after the labs' 20 Hz low-pass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Peak {
+    /// Raw peak.
+    pub raw: f64,
+    /// Peak of the 20 Hz curve.
+    pub filtered: f64,
+    /// When the 20 Hz curve peaks, s from release.
+    pub filtered_t_s: f64,
+    /// When the raw curve peaks, s from release.
+    pub raw_t_s: f64,
+}
+
+/// The points of interest of one pitch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PitchPoi {
+    /// Maximum external rotation (20 Hz), deg.
+    pub max_er_deg: f64,
+    /// Shoulder internal-rotation velocity, deg/s.
+    pub ir_velocity_deg_s: Peak,
+    /// Elbow extension velocity, deg/s.
+    pub elbow_extension_deg_s: Peak,
+    /// Upper-torso rotation velocity (world vertical), deg/s.
+    pub torso_velocity_deg_s: Peak,
+    /// Pelvis rotation velocity (world vertical), deg/s.
+    pub pelvis_velocity_deg_s: Peak,
+    /// Elbow varus moment, N·m.
+    pub varus_n_m: Peak,
+    /// Shoulder internal-rotation moment, N·m.
+    pub shoulder_ir_n_m: Peak,
+    /// Maximum elbow flexion (20 Hz), deg.
+    pub max_elbow_flexion_deg: f64,
+    /// Maximum horizontal abduction (20 Hz, + backward), deg.
+    pub max_horizontal_abduction_deg: f64,
+    /// Maximum external rotation (raw) to release, s.
+    pub arm_acceleration_s: f64,
+    /// Fastest ball speed while in the hand, m/s.
+    pub ball_speed_m_s: f64,
+    /// When the ball was fastest, s from release.
+    pub ball_fastest_t_s: f64,
+    /// Hand centre-of-mass speed at the last in-hand sample, m/s.
+    pub hand_at_release_m_s: f64,
+    /// Largest shoulder compression within 100 ms after release, N.
+    pub distraction_after_n: f64,
+    /// Largest shoulder compression before release (in the samples), N.
+    pub distraction_before_n: f64,
+}
+
+fn argmax(v: &[f64]) -> usize {
+    v.iter()
+        .enumerate()
+        .fold(0, |b, (i, &x)| if x > v[b] { i } else { b })
+}
+
+fn max(v: &[f64]) -> f64 {
+    v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Why the points of interest cannot be computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum PoiError {
+    /// Too few samples for the filter and the derivatives.
+    #[error("points of interest need at least 16 truth samples")]
+    TooShort,
+    /// No sample with the ball in the hand.
+    #[error("no truth sample holds the ball")]
+    NoBall,
+}
+
+impl PitchPoi {
+    /// The points of interest of a pitch's truth sampled every `dt_s`
+    /// (1 ms for the labs' figures) around `release_s` (session s).
+    ///
+    /// # Errors
+    /// [`PoiError`] for too few samples or none with the ball in hand.
+    pub fn measure(samples: &[TruthSample], release_s: f64, dt_s: f64) -> Result<Self, PoiError> {
+        if samples.len() < 16 {
+            return Err(PoiError::TooShort);
+        }
+        let lab = Butterworth::lowpass(2, 20.0, 1.0 / dt_s);
+        let t = |i: usize| samples[i].t_s - release_s;
+        let peak = |v: Vec<f64>| {
+            let f = lab.filtfilt(&v);
+            let (i, j) = (argmax(&v), argmax(&f));
+            Peak {
+                raw: v[i],
+                filtered: f[j],
+                filtered_t_s: t(j),
+                raw_t_s: t(i),
+            }
+        };
+        let series = |f: &dyn Fn(&TruthSample) -> f64| samples.iter().map(f).collect::<Vec<_>>();
+        let er = series(&|s| s.angles.shoulder_external_rotation_rad * DEG);
+        let el = series(&|s| s.angles.elbow_flexion_rad * DEG);
+        let hab = series(&|s| s.angles.shoulder_horizontal_abduction_rad * DEG);
+        let neg = |v: Vec<f64>| v.into_iter().map(|x| -x).collect::<Vec<_>>();
+        let in_hand: Vec<&TruthSample> = samples.iter().filter(|s| s.ball_in_hand).collect();
+        let Some(last) = in_hand.last() else {
+            return Err(PoiError::NoBall);
+        };
+        let ball: Vec<f64> = in_hand.iter().map(|s| s.held_speed_m_s).collect();
+        let i_ball = argmax(&ball);
+        let hand = last.segments[4].com_vel_m_s;
+        let compression = |after: bool| {
+            max(&samples
+                .iter()
+                .filter(|s| (s.t_s >= release_s) == after && s.t_s < release_s + 0.1)
+                .map(|s| s.clinical.shoulder_compression_n)
+                .collect::<Vec<_>>())
+        };
+        Ok(Self {
+            max_er_deg: max(&lab.filtfilt(&er)),
+            ir_velocity_deg_s: peak(neg(derivative(&er, dt_s))),
+            elbow_extension_deg_s: peak(neg(derivative(&el, dt_s))),
+            torso_velocity_deg_s: peak(series(&|s| s.segments[1].omega_world_rad_s[1] * DEG)),
+            pelvis_velocity_deg_s: peak(series(&|s| s.segments[0].omega_world_rad_s[1] * DEG)),
+            varus_n_m: peak(series(&|s| s.clinical.elbow_varus_moment_n_m)),
+            shoulder_ir_n_m: peak(series(&|s| s.clinical.shoulder_ir_moment_n_m)),
+            max_elbow_flexion_deg: max(&lab.filtfilt(&el)),
+            max_horizontal_abduction_deg: max(&lab.filtfilt(&hab)),
+            arm_acceleration_s: -t(argmax(&er)),
+            ball_speed_m_s: ball[i_ball],
+            ball_fastest_t_s: in_hand[i_ball].t_s - release_s,
+            hand_at_release_m_s: (hand[0] * hand[0] + hand[1] * hand[1] + hand[2] * hand[2]).sqrt(),
+            distraction_after_n: compression(true),
+            distraction_before_n: compression(false),
+        })
+    }
+}

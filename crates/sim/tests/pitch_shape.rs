@@ -1,0 +1,272 @@
+//! The parametric pitch moves like recorded ones. The reference is five
+//! fastballs of two athletes from a marker lab (joint-centre landmarks at
+//! 360 Hz, aligned at ball release), measured with the definitions of
+//! `inkine_sim::landmarks` on both sides: the elbow-flexion and abduction
+//! curves (mean and min–max at eight times from release), the time from
+//! maximum external rotation to release (31 ± 2 ms), the speed peaks of the
+//! elbow and wrist centres and the hand (23.9, 32.4 and 39.1 arm lengths per
+//! second; elbow 61 ms before release, wrist and hand 8–17 ms before it), the
+//! curves' spread across pitches (elbow 9.4°, abduction 3.9°) and foot plant
+//! 164 ± 17 ms before release. No spread of the speed peaks was given: they
+//! are held to ±10 % (about the two standard deviations of ball speed
+//! across college pitchers, 2.1 / 37.9 m/s) and their times to ±15 ms.
+
+use inkine_sim::body::{Anthropometrics, BspTable};
+use inkine_sim::gesture::{Gesture, GestureParams, PitchStyle};
+use inkine_sim::landmarks::PitchShape;
+use inkine_sim::scenario::Scenario;
+use inkine_sim::skeleton::{Handedness, Held};
+use inkine_sim::truth::{AthleteModel, GestureTruth, TruthSample};
+use std::sync::Arc;
+
+/// Times from release, s, and the real curves there: (mean, min, max), deg.
+const TIMES_S: [f64; 8] = [-0.2, -0.15, -0.1, -0.05, -0.03, 0.0, 0.05, 0.1];
+const ELBOW_DEG: [(f64, f64, f64); 8] = [
+    (106.5, 91.0, 118.0),
+    (109.8, 87.0, 125.0),
+    (107.1, 92.0, 119.0),
+    (107.7, 104.0, 111.0),
+    (86.2, 79.0, 91.0),
+    (23.4, 18.0, 29.0),
+    (41.1, 38.0, 44.0),
+    (33.5, 20.0, 40.0),
+];
+const ABDUCTION_DEG: [(f64, f64, f64); 8] = [
+    (93.1, 89.0, 96.0),
+    (90.1, 86.0, 93.0),
+    (82.9, 81.0, 85.0),
+    (86.8, 85.0, 89.0),
+    (90.7, 89.0, 93.0),
+    (90.5, 86.0, 99.0),
+    (109.0, 103.0, 116.0),
+    (90.3, 86.0, 98.0),
+];
+
+fn model() -> Arc<AthleteModel> {
+    Arc::new(AthleteModel::new(
+        Anthropometrics::default(),
+        BspTable::DeLeva,
+        Handedness::Right,
+    ))
+}
+
+fn samples(model: &Arc<AthleteModel>, gesture: Gesture) -> (Vec<TruthSample>, f64) {
+    let release = gesture.instants.release_s.expect("a pitch releases");
+    let gt = GestureTruth {
+        model: model.clone(),
+        gesture,
+        index: 0,
+        held: Held::Ball { release_s: release },
+        margin_s: 0.0,
+    };
+    let s = (-300..=150)
+        .map(|k| gt.at(release + k as f64 * 1e-3))
+        .collect();
+    (s, release)
+}
+
+fn shape(model: &Arc<AthleteModel>, style: Option<PitchStyle>, seed: u64) -> PitchShape {
+    let p = GestureParams {
+        style,
+        ..GestureParams::default()
+    };
+    let (s, release) = samples(model, Gesture::pitch(2.0, &p, seed));
+    PitchShape::measure(&s, release).expect("enough samples")
+}
+
+fn curves(s: &PitchShape) -> ([f64; 8], [f64; 8]) {
+    let at = |f: &dyn Fn(f64) -> Option<f64>| TIMES_S.map(|t| f(t).expect("inside the samples"));
+    (at(&|t| s.elbow_flexion_at(t)), at(&|t| s.abduction_at(t)))
+}
+
+#[test]
+fn mean_style_curves_fall_inside_the_recorded_pitches() {
+    let m = model();
+    for seed in [7, 8, 9, 10, 11] {
+        let (elbow, abd) = curves(&shape(&m, None, seed));
+        for (i, t) in TIMES_S.iter().enumerate() {
+            let (e, (_, lo, hi)) = (elbow[i], ELBOW_DEG[i]);
+            assert!(
+                (lo..=hi).contains(&e),
+                "seed {seed}: elbow flexion {e:.1}° at {:+.0} ms outside the recorded {lo}–{hi}°",
+                t * 1e3
+            );
+            let (a, (_, lo, hi)) = (abd[i], ABDUCTION_DEG[i]);
+            assert!(
+                (lo..=hi).contains(&a),
+                "seed {seed}: abduction {a:.1}° at {:+.0} ms outside the recorded {lo}–{hi}°",
+                t * 1e3
+            );
+        }
+    }
+}
+
+/// Every drawn athlete throws inside the recorded range on average over
+/// their pitches: a style moves the curves, within what two real athletes
+/// differ by.
+#[test]
+fn drawn_athletes_stay_inside_the_recorded_range() {
+    let m = model();
+    for athlete in 1..=6 {
+        let style = PitchStyle::draw(athlete);
+        let pitches: Vec<_> = (0..3)
+            .map(|k| curves(&shape(&m, Some(style), 100 * athlete + k)))
+            .collect();
+        for (i, t) in TIMES_S.iter().enumerate() {
+            let mean = |f: &dyn Fn(&([f64; 8], [f64; 8])) -> f64| {
+                pitches.iter().map(f).sum::<f64>() / pitches.len() as f64
+            };
+            let (e, a) = (mean(&|c| c.0[i]), mean(&|c| c.1[i]));
+            // The band of the recorded pitches, widened by the spread of a
+            // drawn style about the mean one (2 sd of the elbow's level).
+            let (_, lo, hi) = ELBOW_DEG[i];
+            assert!(
+                (lo - 12.0..=hi + 12.0).contains(&e),
+                "athlete {athlete}: elbow {e:.1}° at {:+.0} ms",
+                t * 1e3
+            );
+            let (_, lo, hi) = ABDUCTION_DEG[i];
+            assert!(
+                (lo - 6.0..=hi + 6.0).contains(&a),
+                "athlete {athlete}: abduction {a:.1}° at {:+.0} ms",
+                t * 1e3
+            );
+        }
+    }
+}
+
+#[test]
+fn timing_and_landmark_speeds_match_the_recorded_pitches() {
+    let m = model();
+    let mut cases: Vec<(Option<PitchStyle>, u64)> = vec![(None, 7), (None, 8), (None, 9)];
+    cases.extend((1..=4).map(|a| (Some(PitchStyle::draw(a)), 50 + a)));
+    for (style, seed) in cases {
+        let s = shape(&m, style, seed);
+        let ms = s.mer_to_release_s * 1e3;
+        assert!(
+            (27.0..=35.0).contains(&ms),
+            "seed {seed}: maximum external rotation {ms:.0} ms before release (31 ± 2·2)"
+        );
+        let check =
+            |name: &str, peak: inkine_sim::landmarks::SpeedPeak, real: f64, at: (f64, f64)| {
+                let v = peak.arm_lengths_per_s;
+                assert!(
+                    (v / real - 1.0).abs() <= 0.10,
+                    "seed {seed}: {name} peaks at {v:.1} arm lengths/s, recorded {real}"
+                );
+                let t = peak.t_from_release_s * 1e3;
+                assert!(
+                    (at.0..=at.1).contains(&t),
+                    "seed {seed}: {name} peaks {t:+.0} ms from release, recorded {:?}",
+                    at
+                );
+            };
+        check("elbow centre", s.elbow, 23.9, (-76.0, -46.0));
+        check("wrist centre", s.wrist, 32.4, (-23.0, -5.0));
+        check("hand", s.hand, 39.1, (-23.0, -5.0));
+    }
+}
+
+/// Across athletes and pitches the curves spread as the recorded ones do
+/// (their SD at the eight times, averaged: elbow 9.4°, abduction 3.9°),
+/// and one athlete repeats their own pitch more closely than two athletes
+/// agree.
+#[test]
+fn pitches_vary_like_recorded_ones() {
+    let m = model();
+    let athletes: Vec<Vec<([f64; 8], [f64; 8])>> = (1..=8)
+        .map(|a| {
+            let style = PitchStyle::draw(a);
+            (0..3)
+                .map(|k| curves(&shape(&m, Some(style), 10 * a + k)))
+                .collect()
+        })
+        .collect();
+    let sd_over = |sets: &[&([f64; 8], [f64; 8])],
+                   pick: &dyn Fn(&([f64; 8], [f64; 8]), usize) -> f64| {
+        (0..8)
+            .map(|i| {
+                let v: Vec<f64> = sets.iter().map(|c| pick(c, i)).collect();
+                let mean = v.iter().sum::<f64>() / v.len() as f64;
+                (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+            })
+            .sum::<f64>()
+            / 8.0
+    };
+    for (a, pitches) in athletes.iter().enumerate() {
+        for c in pitches {
+            eprintln!("athlete {}: elbow {:.0?} abduction {:.0?}", a + 1, c.0, c.1);
+        }
+    }
+    let all: Vec<&([f64; 8], [f64; 8])> = athletes.iter().flatten().collect();
+    let elbow_sd = sd_over(&all, &|c, i| c.0[i]);
+    let abd_sd = sd_over(&all, &|c, i| c.1[i]);
+    eprintln!("curve spread: elbow {elbow_sd:.1}°, abduction {abd_sd:.1}°");
+    assert!(
+        (4.7..=18.8).contains(&elbow_sd),
+        "elbow-flexion curves spread {elbow_sd:.1}° (recorded 9.4°)"
+    );
+    assert!(
+        (1.95..=7.8).contains(&abd_sd),
+        "abduction curves spread {abd_sd:.1}° (recorded 3.9°)"
+    );
+    let within = athletes
+        .iter()
+        .map(|p| sd_over(&p.iter().collect::<Vec<_>>(), &|c, i| c.0[i]))
+        .sum::<f64>()
+        / athletes.len() as f64;
+    assert!(
+        within < elbow_sd,
+        "an athlete's own pitches spread {within:.1}° against {elbow_sd:.1}° across athletes"
+    );
+    // Athletes differ in when the elbow is most flexed (recorded: 58 and
+    // 165 ms before release).
+    let leads: Vec<f64> = (1..=8)
+        .map(|a| PitchStyle::draw(a).elbow_peak_lead_s)
+        .collect();
+    let (lo, hi) = leads
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+    assert!(
+        lo < 0.09 && hi > 0.13,
+        "drawn elbow peaks {lo:.3}–{hi:.3} s before release"
+    );
+}
+
+#[test]
+fn a_scenario_strides_to_a_foot_plant_before_release() {
+    let session = Scenario {
+        gestures: vec![inkine_sim::gesture::GestureKind::Pitch; 3],
+        ..Scenario::default()
+    }
+    .build();
+    for truth in &session.truth {
+        let i = truth.instants();
+        let (plant, release) = (
+            i.foot_plant_s.expect("a pitch plants its foot"),
+            i.release_s.expect("a pitch releases"),
+        );
+        let lead = release - plant;
+        assert!(
+            (0.13..=0.20).contains(&lead),
+            "foot plant {lead:.3} s before release (recorded 0.164 ± 0.017)"
+        );
+        // At foot plant the pelvis stops falling: its vertical acceleration
+        // turns upward there and peaks within 20 ms.
+        let up = |t: f64| truth.at(t).segments[0].com_acc_m_s2[1];
+        assert!(up(plant - 0.005) < 0.0 && up(plant + 0.01) > 0.0);
+        let peak = (0..40)
+            .map(|k| plant + k as f64 * 1e-3)
+            .max_by(|a, b| up(*a).total_cmp(&up(*b)))
+            .unwrap_or(plant);
+        assert!(
+            up(peak) > 20.0 && peak - plant < 0.02,
+            "landing peak {:.1} m/s² at {:+.3} s",
+            up(peak),
+            peak - plant
+        );
+        // The pelvis travels towards the plate during the stride.
+        let z = |t: f64| truth.at(t).segments[0].com_m[2];
+        assert!(z(release) - z(plant - 0.4) > 0.5);
+    }
+}
