@@ -117,11 +117,11 @@ fn cards_to_joint_loads_through_beacon_alignment() {
         .release_s
         .expect("a pitch releases the ball");
 
-    // the fusion's release (peak hand speed) against the simulator's
+    // the fusion's release (peak speed of the ball's grip point) against the simulator's
     let release = g.release_sample.expect("the pitcher holds a ball");
     let release_err_ms = (g.base_ms[release] - release_s * 1000.0).abs();
-    // The simulator's hand speed peaks at release (within a few ms), so the fusion's
-    // peak hand speed finds it.
+    // The ball is fastest as it leaves the fingers (the hand itself peaks 8–17 ms
+    // earlier, as in recorded pitches), so the fusion's peak grip speed finds release.
     assert!(release_err_ms <= 5.0, "release off by {release_err_ms} ms");
 
     let k_release = g.base_ms.partition_point(|&t| t < release_s * 1000.0);

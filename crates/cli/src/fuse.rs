@@ -54,6 +54,9 @@ pub fn print_table(rows: &[(SessionId, u32, GestureId, &PitchStats)]) {
                 format!("{:.1}", s.peak_shoulder_ir_n_m.value),
                 format!("{:.0}", s.peak_distraction_n.value),
                 format!("{:.3}", s.release_base_s),
+                s.foot_plant.map_or("-".to_string(), |(_, t)| {
+                    format!("{:.0}", (t - s.release_base_s) * 1e3)
+                }),
             ]
         })
         .collect();
@@ -69,6 +72,7 @@ pub fn print_table(rows: &[(SessionId, u32, GestureId, &PitchStats)]) {
             "shoulder_IR_N_m",
             "distraction_N",
             "release_s",
+            "foot_plant_ms",
         ],
         &body,
     );

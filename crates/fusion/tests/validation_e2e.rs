@@ -311,8 +311,8 @@ fn arm_force_rms_n(case: &Case, out: &FusionOutput, window: std::ops::Range<usiz
 #[test]
 fn the_hand_carries_the_ball_until_the_release_it_finds() {
     // A skeleton that holds nothing and an input without a release sample: the kinetics
-    // give the hand the ball and release it at the peak hand speed they fuse, never at
-    // the simulator's instant.
+    // give the hand the ball and release it at the peak speed of its grip point they
+    // fuse, never at the simulator's instant.
     let errors = SensorErrors {
         misplacement: false,
         ..SensorErrors::all()
@@ -330,7 +330,7 @@ fn the_hand_carries_the_ball_until_the_release_it_finds() {
         pitch_ball: None,
         ..KineticsSettings::default()
     };
-    let found = inkine_fusion::kinetics::held::release_at_peak_hand_speed(
+    let found = inkine_fusion::kinetics::held::release_at_peak_ball_speed(
         &skeleton,
         &case.input,
         &with_ball,
@@ -339,7 +339,7 @@ fn the_hand_carries_the_ball_until_the_release_it_finds() {
     .expect("a hand");
     let found_ms = found as f64 - BEFORE as f64;
     eprintln!("release found {found_ms:+.0} ms from the simulator's");
-    assert!(found_ms.abs() <= 30.0, "release found {found_ms} ms off");
+    assert!(found_ms.abs() <= 5.0, "release found {found_ms} ms off");
     // every mode carries the same ball over the same samples
     let outputs = [
         (

@@ -13,14 +13,14 @@ use crate::raw::{RawNode, TimedStream};
 use inkine_calib::NodeCalibration;
 use inkine_fusion::angles::angle_series;
 use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
-use inkine_fusion::kinetics::held::release_at_peak_hand_speed;
+use inkine_fusion::kinetics::held::release_at_peak_ball_speed;
 use inkine_fusion::kinetics::{FusionOutput, GestureInput, Recorded};
 use inkine_fusion::orientation::{Settings, smooth_stream};
 use inkine_fusion::ragdoll::{Ragdoll, RagdollMode, RagdollSettings};
 use inkine_fusion::skeleton::{Handedness, JointKind, SegmentKind, Skeleton};
 use inkine_fusion::stats::{
-    LAB_LOW_PASS_HZ, SegmentPeaks, Summary, pitch_metrics, pitch_metrics_low_passed, segment_peaks,
-    session_segment_metadata,
+    LAB_LOW_PASS_HZ, SegmentPeaks, Summary, foot_plant_index, pitch_metrics,
+    pitch_metrics_low_passed, segment_peaks, session_segment_metadata,
 };
 use inkine_store::{
     CalibTable, Gesture, GestureId, GestureStats, JointSample, LowPassedPeaks, Peak, PitchStats,
@@ -226,10 +226,10 @@ pub fn prepare_streams(
         correction_samples: corrections,
         release_sample: None,
     };
-    // the one release finder: the ball leaves the hand at the peak hand speed,
+    // the one release finder: the ball leaves the hand at the peak speed of its grip point,
     // for every mode and for the statistics alike
     if skeleton.held.is_none() && fuse_kinetics().pitch_ball.is_some() {
-        input.release_sample = release_at_peak_hand_speed(&skeleton, &input, &fuse_kinetics())?;
+        input.release_sample = release_at_peak_ball_speed(&skeleton, &input, &fuse_kinetics())?;
     }
     Ok(Prepared {
         skeleton,
@@ -332,6 +332,9 @@ pub fn fuse_one(p: &Prepared, mode: FusionMode) -> Result<Fused> {
         })
         .collect();
     let release = metrics.ball_release_index.min(n.saturating_sub(1));
+    let foot_plant = foot_plant_index(&p.skeleton, &p.input, release)
+        .filter(|&k| k < n)
+        .map(|k| (k as u32, p.grid_base_s[k]));
     let low = pitch_metrics_low_passed(
         &p.skeleton,
         &out,
@@ -358,6 +361,7 @@ pub fn fuse_one(p: &Prepared, mode: FusionMode) -> Result<Fused> {
             peak_shoulder_ir_n_m: peak(m.peak_shoulder_internal_rotation_n_m),
             peak_distraction_n: peak(m.peak_shoulder_distraction_n),
         }),
+        foot_plant,
     };
     let peaks = segment_peaks(&p.skeleton, &p.input, &out)
         .iter()

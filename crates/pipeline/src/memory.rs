@@ -9,12 +9,12 @@
 //! and after); per gesture, each node's orientation smoothed over the gesture
 //! and a rest margin on the node's own samples, then resampled onto the grid;
 //! the direct Newton–Euler path, twice for a held ball: once to find the
-//! release at the peak hand speed, once with the ball leaving the hand there.
+//! release at the peak speed of the ball's grip point, once with the ball leaving the hand there.
 
 use inkine_calib::{CalibrationSet, StreamSettings};
 use inkine_fusion::framing::{FramingError, FramingSettings, Gesture, NodeSignals, find_gestures};
 use inkine_fusion::kinetics::direct::{KineticsSettings, fuse_direct};
-use inkine_fusion::kinetics::held::release_at_peak_hand_speed;
+use inkine_fusion::kinetics::held::release_at_peak_ball_speed;
 use inkine_fusion::kinetics::{FusionOutput, GestureInput, InputError};
 use inkine_fusion::orientation::{Settings as OrientationSettings, smooth_stream};
 use inkine_fusion::skeleton::{Handedness, SegmentKind, Skeleton};
@@ -245,7 +245,7 @@ fn fuse_gesture(
     });
     if holds_ball {
         input.release_sample =
-            release_at_peak_hand_speed(skeleton, &input, &settings.kinetics).map_err(error)?;
+            release_at_peak_ball_speed(skeleton, &input, &settings.kinetics).map_err(error)?;
     }
     let release_sample = input.release_sample;
     let output = fuse_direct(skeleton, &input, &settings.kinetics).map_err(error)?;

@@ -16,12 +16,13 @@ fn main() {
         variability: 0.0,
         ..Default::default()
     };
-    let g = Gesture::pitch(3.0, &p, 1);
+    let g = model.released(Gesture::pitch(3.0, &p, 1));
+    let release_s = g.instants.release_s.unwrap_or(3.0);
     let gt = GestureTruth {
         model,
         gesture: g,
         index: 0,
-        held: Held::Ball { release_s: 3.0 },
+        held: Held::Ball { release_s },
         margin_s: 0.2,
     };
     let tab = gt.table(1000.0);
@@ -41,8 +42,8 @@ fn main() {
             );
         println!(
             "{name:>28}: raw {max:9.1} at {:+.3}  filt {fmax:9.1} at {:+.3}",
-            tab.samples[imax].t_s - 3.0,
-            tab.samples[jmax].t_s - 3.0
+            tab.samples[imax].t_s - release_s,
+            tab.samples[jmax].t_s - release_s
         );
     };
     let s = &tab.samples;
@@ -119,7 +120,7 @@ fn main() {
             .collect(),
     );
     for t in [-0.06, -0.03, -0.015, -0.001] {
-        let x = gt.at(3.0 + t);
+        let x = gt.at(release_s + t);
         let sh = x.segments[2].origin_m;
         let hd = x.segments[4].com_m;
         println!(

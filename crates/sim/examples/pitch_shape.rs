@@ -43,10 +43,11 @@ fn main() {
     row("elbow real", &REAL_ELBOW);
     row("abduction real", &REAL_ABD);
     for seed in seeds {
-        let release = 2.0;
+        let gesture = model.released(Gesture::pitch(2.0, &GestureParams::default(), seed));
+        let release = gesture.instants.release_s.unwrap_or(2.0);
         let gt = GestureTruth {
             model: model.clone(),
-            gesture: Gesture::pitch(release, &GestureParams::default(), seed),
+            gesture,
             index: 0,
             held: Held::Ball { release_s: release },
             margin_s: 0.0,

@@ -71,17 +71,22 @@ fn loss(model: &Arc<AthleteModel>, table: &PitchTable, verbose: bool) -> f64 {
         (Some(PitchStyle::draw(1)), 21),
         (Some(PitchStyle::draw(2)), 22),
         (Some(PitchStyle::draw(3)), 23),
+        (Some(PitchStyle::draw(1)), 51),
+        (Some(PitchStyle::draw(4)), 54),
+        (Some(PitchStyle::draw(5)), 75),
+        (Some(PitchStyle::draw(6)), 76),
     ];
     let mut total = 0.0;
     for (style, seed) in cases {
-        let release = 2.0;
         let p = GestureParams {
             style,
             ..GestureParams::default()
         };
+        let gesture = model.released(Gesture::pitch_with(table, 2.0, &p, seed));
+        let release = gesture.instants.release_s.unwrap_or(2.0);
         let gt = GestureTruth {
             model: model.clone(),
-            gesture: Gesture::pitch_with(table, release, &p, seed),
+            gesture,
             index: 0,
             held: Held::Ball { release_s: release },
             margin_s: 0.0,
@@ -106,12 +111,12 @@ fn loss(model: &Arc<AthleteModel>, table: &PitchTable, verbose: bool) -> f64 {
         l += z(poi.pelvis_velocity_deg_s.filtered, 752.0, 94.0, 1.0);
         l += z(poi.varus_n_m.filtered, 111.0, 20.0, 1.0);
         l += z(poi.shoulder_ir_n_m.filtered, 106.0, 19.0, 1.0);
-        l += 3.0 * z(poi.ball_speed_m_s, 37.9, 2.1, 0.5);
+        l += 10.0 * z(poi.ball_speed_m_s, 37.9, 2.1, 0.7);
         l += z(poi.ir_velocity_deg_s.raw_t_s, 0.0, 0.005, 1.0);
         l += z(poi.varus_n_m.filtered_t_s, -0.05, 0.025, 1.0);
         l += z(poi.shoulder_ir_n_m.filtered_t_s, -0.05, 0.025, 1.0);
         l += z(poi.distraction_after_n, 1200.0, 200.0, 1.0);
-        l += 10.0 * ((-0.003 - poi.ball_fastest_t_s) / 0.001).max(0.0).powi(2);
+        l += 10.0 * ((poi.distraction_after_n - 1500.0) / 50.0).max(0.0).powi(2);
         l += 5.0
             * ((poi.distraction_before_n + 100.0 - poi.distraction_after_n) / 100.0)
                 .max(0.0)
@@ -121,8 +126,8 @@ fn loss(model: &Arc<AthleteModel>, table: &PitchTable, verbose: bool) -> f64 {
         l += z(shape.elbow.t_from_release_s, -0.061, 0.008, 1.0);
         l += z(shape.wrist.arm_lengths_per_s, 32.4, 0.8, 3.0);
         l += z(shape.hand.arm_lengths_per_s, 39.1, 1.0, 3.0);
-        l += z(shape.wrist.t_from_release_s, -0.0125, 0.0025, 1.0);
-        l += z(shape.hand.t_from_release_s, -0.0125, 0.0025, 1.0);
+        l += z(shape.wrist.t_from_release_s, -0.0125, 0.002, 1.5);
+        l += z(shape.hand.t_from_release_s, -0.0125, 0.002, 1.5);
         for (i, &t) in TIMES_S.iter().enumerate() {
             l += curve_weight * band(shape.elbow_flexion_at(t).unwrap_or(0.0), ELBOW[i]);
             l += curve_weight * band(shape.abduction_at(t).unwrap_or(0.0), ABD[i]);
@@ -130,16 +135,21 @@ fn loss(model: &Arc<AthleteModel>, table: &PitchTable, verbose: bool) -> f64 {
         // No coordinate but the humeral rotation spins faster than ~3500 °/s.
         for &(dof, _, dur, delta) in &table.fast {
             let rate = delta.abs() * 630.0 / 256.0 / dur;
-            if dof != inkine_sim::gesture::dof::SH_ROT {
-                l += ((rate - 3500.0) / 500.0).max(0.0).powi(2);
-            }
+            use inkine_sim::gesture::dof::*;
+            let cap = match dof {
+                SH_ROT => f64::INFINITY,
+                PELVIS_YAW | PELVIS_TILT | PELVIS_OBLIQUITY | TRUNK_FLEX | TRUNK_BEND
+                | TRUNK_ROT => 1500.0,
+                _ => 3500.0,
+            };
+            l += ((rate - cap) / 300.0).max(0.0).powi(2);
         }
         let mut g = Vec::new();
         for node in NodeId::ALL {
             let seg = node.segment();
             let place = nominal_placement(node, model.body.segment(seg).length_m);
             let (mut axis, mut w) = (0.0f64, 0.0f64);
-            for k in (-150..=150).step_by(2) {
+            for k in (-300..=300).step_by(2) {
                 let kin = model.kinematics(&gt.gesture, release + k as f64 * 1e-3);
                 let nk = NodeKinematics::from_link(&kin[seg.index()], &place, &model.gravity_m_s2);
                 axis = axis.max(nk.specific_force_node_m_s2.amax() / G0);

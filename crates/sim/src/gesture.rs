@@ -222,33 +222,43 @@ const PITCH_WINDUP: [Step; 3] = [
 /// - the arm dips in abduction in late cocking (to ~83°), is back at ~90°
 ///   through release, flies up to ~109° 50 ms after it and comes back;
 /// - trunk flexion and horizontal adduction carry the arm through release
-///   and decelerate it over the next ~100 ms: the ~1300 N distraction.
+///   and decelerate it over the next ~100 ms: the ~1300 N distraction;
+/// - every node stays inside its ±120 g and ±10000 °/s on every axis.
+///
+/// The rows were found by the `tune_pitch` example (a seeded search over
+/// every row's centre, duration and size against all of the above at once,
+/// for the mean style and for drawn athletes); the tests are the contract.
+/// What a rigid five-segment hand cannot do: let the hand slow down while
+/// the fingers still speed the ball up. Recorded hands peak 8–17 ms before
+/// release; here the hand peaks 0–5 ms before the ball leaves (it leaves
+/// when it is fastest, [`crate::truth::AthleteModel::ball_leaves_s`]),
+/// since a ball fixed in the hand cannot be faster than the hand allows.
 ///
 /// The elbow's and the abduction's style-dependent transitions are added by
 /// [`Gesture::pitch`] from the athlete's [`PitchStyle`].
 pub const PITCH_FAST: [Step; 22] = [
-    (WR_FLEX, 0.1918, 0.0304, -39.53),
-    (PELVIS_YAW, -0.1028, 0.2597, 78.77),
-    (TRUNK_ROT, -0.3825, 0.6012, -20.94),
-    (TRUNK_ROT, -0.0637, 0.2030, 28.17),
-    (TRUNK_FLEX, -0.0892, 0.1747, -30.34),
-    (TRUNK_FLEX, -0.0459, 0.0789, -9.80),
-    (TRUNK_BEND, -0.0317, 0.0518, -5.14),
-    (SH_ROT, -0.0967, 0.2749, -82.90),
-    (SH_ROT, -0.0144, 0.0753, 21.55),
-    (SH_ROT, -0.0023, 0.0544, 116.57),
-    (SH_PLANE, 0.0239, 0.0417, 21.21),
-    (SH_PLANE, 0.0510, 0.1045, 61.68),
-    (WR_FLEX, 0.0031, 0.1391, 75.90),
-    (EL_PRO, -0.0073, 0.0479, 74.58),
-    (PELVIS_TILT, -0.0496, 0.1388, -15.15),
-    (SH_ELEV, -0.1496, 0.0336, 8.34),
-    (SH_ELEV, -0.0475, 0.1151, -9.67),
-    (SH_ELEV, 0.0113, 0.0433, -22.07),
-    (SH_ELEV, 0.0585, 0.0684, 24.89),
-    (EL_FLEX, 0.0128, 0.0490, 16.99),
-    (EL_FLEX, 0.0819, 0.0685, -7.76),
-    (SH_PLANE, 0.0899, 0.0427, 24.77),
+    (WR_FLEX, 0.0772, 0.0486, -61.75),
+    (PELVIS_YAW, -0.0980, 0.2473, 75.82),
+    (TRUNK_ROT, -0.2601, 0.3979, -26.10),
+    (TRUNK_ROT, -0.0531, 0.2949, 37.59),
+    (TRUNK_FLEX, -0.0901, 0.1545, -21.02),
+    (TRUNK_FLEX, -0.0718, 0.0685, -8.62),
+    (TRUNK_BEND, -0.0244, 0.0442, -4.38),
+    (SH_ROT, -0.1015, 0.2987, -94.97),
+    (SH_ROT, -0.0144, 0.1131, 21.40),
+    (SH_ROT, -0.0023, 0.0573, 123.42),
+    (SH_PLANE, 0.0247, 0.0769, 24.95),
+    (SH_PLANE, 0.0510, 0.0978, 64.05),
+    (WR_FLEX, 0.0103, 0.1101, 89.83),
+    (EL_PRO, 0.0022, 0.0522, 81.35),
+    (PELVIS_TILT, -0.0358, 0.1410, -25.32),
+    (SH_ELEV, -0.1472, 0.0958, 9.67),
+    (SH_ELEV, -0.0523, 0.0779, -7.35),
+    (SH_ELEV, 0.0344, 0.0527, -23.17),
+    (SH_ELEV, 0.0527, 0.0603, 22.08),
+    (EL_FLEX, 0.0170, 0.0613, 19.58),
+    (EL_FLEX, 0.0562, 0.0243, -7.93),
+    (SH_PLANE, 0.0943, 0.0755, 17.66),
 ];
 
 /// The transitions of a pitch's fast phase that do not depend on the
@@ -266,7 +276,7 @@ impl Default for PitchTable {
     fn default() -> Self {
         Self {
             fast: PITCH_FAST.to_vec(),
-            extension_s: (-0.0230, 0.0700),
+            extension_s: (-0.0248, 0.0810),
         }
     }
 }
@@ -320,7 +330,7 @@ impl Default for PitchStyle {
 impl PitchStyle {
     /// This style as one pitch repeats it: the elbow ±5° early, ±3° at its
     /// peak, ±1.5° as extension begins, ±2° at release, ±3° as it settles,
-    /// its peak ±15 ms, extension ±3 ms, abduction ±1.5° and foot plant ±5 ms (uniform, times
+    /// its peak ±15 ms, extension ±1.5 ms, abduction ±1.5° and foot plant ±5 ms (uniform, times
     /// `scale`; 0 repeats the style exactly).
     pub fn varied(self, seed: u64, scale: f64) -> Self {
         if scale <= 0.0 {
@@ -334,7 +344,7 @@ impl PitchStyle {
             elbow_peak_lead_s: self.elbow_peak_lead_s + u(0.015),
             elbow_late_deg: self.elbow_late_deg + u(1.5),
             elbow_release_deg: self.elbow_release_deg + u(2.0),
-            extension_shift_s: self.extension_shift_s + u(0.003),
+            extension_shift_s: self.extension_shift_s + u(0.0015),
             elbow_settle_deg: self.elbow_settle_deg + u(3.0),
             abduction_deg: self.abduction_deg + u(1.5),
             foot_plant_lead_s: self.foot_plant_lead_s + u(0.005),
@@ -343,7 +353,8 @@ impl PitchStyle {
 
     /// An athlete's style drawn around the mean with the recorded athletes'
     /// spreads (elbow after the wind-up ±15°, its peak 3–19° above both
-    /// neighbours and 55–170 ms before release, ±2° as extension begins,
+    /// neighbours (less for a late peak, which has no time to ease off) and
+    /// 55–170 ms before release, ±2° as extension begins,
     /// extension ±4 ms, release flexion ±3.5°, settling ±7°, abduction ±3°;
     /// normal, clamped at 2 sd) and the published stride's (foot plant 164 ± 17 ms before
     /// release).
@@ -363,6 +374,9 @@ impl PitchStyle {
         let abduction = m.abduction_deg + normal(3.0);
         let plant = m.foot_plant_lead_s + normal(0.017);
         let lead = 0.055 + 0.115 * rng.random::<f64>();
+        // An elbow that peaks just before extension has no time to ease off
+        // a high peak: keep the ease under ~150°/s on average.
+        let above = above.min(3.0 + 150.0 * (lead - 0.05).max(0.0));
         Self {
             elbow_early_deg: early,
             elbow_peak_deg: early.max(late) + above,
@@ -463,7 +477,8 @@ impl Gesture {
         }
         // The stride: the pelvis travels towards the plate and drops onto
         // the front leg, lands at foot plant (a short deceleration of its
-        // fall), then rides over the braced leg through release.
+        // fall), then rides over the braced leg through release; it walks
+        // back with the recovery, ending with it.
         let plant = release_s - style.foot_plant_lead_s * k;
         let (stride_m, over_m, drop_m, landing_m) = (0.6, 0.25, 0.06, 0.015);
         let back = release_s + rec + 0.25 * s;
@@ -472,11 +487,11 @@ impl Gesture {
             Track::constant(0.0)
                 .then(Transition::centred(plant - 0.15 * k, 0.3 * k, -drop_m))
                 .then(Transition::centred(plant, 0.06 * k, -landing_m))
-                .then(Transition::centred(back, 1.0 * s, drop_m + landing_m)),
+                .then(Transition::centred(back, 0.8 * s, drop_m + landing_m)),
             Track::constant(0.0)
                 .then(Transition::centred(plant - 0.15 * k, 0.5 * k, stride_m))
                 .then(Transition::centred(plant + 0.09 * k, 0.35 * k, over_m))
-                .then(Transition::centred(back, 1.0 * s, -(stride_m + over_m))),
+                .then(Transition::centred(back, 0.8 * s, -(stride_m + over_m))),
         ];
         let start = b
             .coords

@@ -125,8 +125,9 @@ pub enum ShapeError {
 impl PitchShape {
     /// Measures a pitch from its truth samples (in time order) and its
     /// release instant (session s). Speed peaks and maximum external
-    /// rotation are searched within 300 ms before release and 50 ms after,
-    /// where a lab's trial window puts them.
+    /// rotation are those of the throw: searched from 300 ms before release
+    /// to 5 ms after it (the follow-through's own motion is not the throw's
+    /// peak).
     ///
     /// # Errors
     /// [`ShapeError::TooShort`] for fewer than two samples.
@@ -137,7 +138,7 @@ impl PitchShape {
         let marks: Vec<ArmLandmarks> = samples.iter().map(ArmLandmarks::of).collect();
         let t: Vec<f64> = samples.iter().map(|s| s.t_s - release_s).collect();
         let arm = marks[0].arm_length_m();
-        let window = |k: &usize| (-0.3..=0.05).contains(&t[*k]);
+        let window = |k: &usize| (-0.3..=0.005).contains(&t[*k]);
         let peak = |f: &dyn Fn(&ArmLandmarks) -> f64| {
             let k = (0..marks.len())
                 .filter(window)

@@ -148,7 +148,7 @@ impl Scenario {
                 GestureKind::ArmRoll => Gesture::arm_roll(anchor, &params, gseed),
             };
             let probe = at(0.0);
-            let g = at(t - probe.instants.start_s);
+            let g = model.released(at(t - probe.instants.start_s));
             t = g.instants.end_s + self.rest_s;
             gestures.push(g);
         }

@@ -239,6 +239,36 @@ impl AthleteModel {
         st
     }
 
+    /// The instant the ball leaves the fingers of a pitch built around
+    /// `anchor_s`: the fingers accelerate the ball until they no longer can,
+    /// so it leaves when its speed peaks. Searched within 25 ms of the
+    /// anchor at 0.1 ms. The hand itself is fastest earlier, as in recorded
+    /// pitches, while the spin about the humerus and the wrist still whip
+    /// the ball forward.
+    pub fn ball_leaves_s(&self, g: &Gesture, anchor_s: f64) -> f64 {
+        let ball = ball_payload(&self.body, self.hand);
+        let link = ball.link;
+        let speed = |t: f64| {
+            self.kinematics(g, t)
+                .get(link)
+                .map_or(0.0, |k| k.point(&ball.props.com_m).1.norm())
+        };
+        (-250..=250)
+            .map(|k| anchor_s + k as f64 * 1e-4)
+            .max_by(|a, b| speed(*a).total_cmp(&speed(*b)))
+            .unwrap_or(anchor_s)
+    }
+
+    /// A pitch with its release where the ball really leaves the fingers
+    /// ([`AthleteModel::ball_leaves_s`] around the parametric anchor); any
+    /// other gesture unchanged.
+    pub fn released(&self, mut g: Gesture) -> Gesture {
+        if let (GestureKind::Pitch, Some(anchor)) = (g.kind, g.instants.release_s) {
+            g.instants.release_s = Some(self.ball_leaves_s(&g, anchor));
+        }
+        g
+    }
+
     /// Link kinematics of a gesture at `t_s`.
     pub fn kinematics(&self, g: &Gesture, t_s: f64) -> Vec<LinkKin> {
         self.chain.kinematics(&self.state(g, t_s))

@@ -739,6 +739,8 @@ mod tests {
         let stats = store.pitch_stats(SessionId(1)).unwrap();
         assert_eq!(stats.len(), 1);
         assert_eq!(stats[0].stats.peak_elbow_varus_n_m.value, 99.5);
+        // fused before schema v10: no foot plant was looked for
+        assert_eq!(stats[0].stats.foot_plant, None);
         let run = store.gesture_run(GestureId(9)).unwrap().expect("a run");
         let run = store.run(run).unwrap();
         assert!(!run.known);

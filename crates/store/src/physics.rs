@@ -69,6 +69,10 @@ pub struct PitchStats {
     /// The same peaks after a motion lab's low-pass, if computed.
     #[serde(default)]
     pub low_passed: Option<LowPassedPeaks>,
+    /// Front-foot plant found from the pelvis node: sample index and
+    /// base-station time, s (`None`: none found, or fused before schema v10).
+    #[serde(default)]
+    pub foot_plant: Option<(u32, f64)>,
 }
 
 /// A pitch's peaks after the low-pass pitching labs apply to joint kinetics
@@ -290,9 +294,10 @@ impl Store {
                 LOW_PASS_HZ, MAX_EXT_ROTATION_LP_RAD, MAX_EXT_ROTATION_LP_INDEX,
                 PEAK_IR_VELOCITY_LP_RAD_S, PEAK_IR_VELOCITY_LP_INDEX, PEAK_ELBOW_VARUS_LP_N_M,
                 PEAK_ELBOW_VARUS_LP_INDEX, PEAK_SHOULDER_IR_LP_N_M, PEAK_SHOULDER_IR_LP_INDEX,
-                PEAK_DISTRACTION_LP_N, PEAK_DISTRACTION_LP_INDEX, RUN_ID)
+                PEAK_DISTRACTION_LP_N, PEAK_DISTRACTION_LP_INDEX, RUN_ID, FOOT_PLANT_INDEX,
+                FOOT_PLANT_BASE_S)
              VALUES (?1, 0, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
-                ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28)
+                ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28, ?29, ?30)
              ON CONFLICT (PLAYER_GESTURES_SEQ_ID) DO UPDATE SET
                 START_INDEX = excluded.START_INDEX,
                 END_INDEX = excluded.END_INDEX,
@@ -321,7 +326,9 @@ impl Store {
                 PEAK_SHOULDER_IR_LP_INDEX = excluded.PEAK_SHOULDER_IR_LP_INDEX,
                 PEAK_DISTRACTION_LP_N = excluded.PEAK_DISTRACTION_LP_N,
                 PEAK_DISTRACTION_LP_INDEX = excluded.PEAK_DISTRACTION_LP_INDEX,
-                RUN_ID = excluded.RUN_ID",
+                RUN_ID = excluded.RUN_ID,
+                FOOT_PLANT_INDEX = excluded.FOOT_PLANT_INDEX,
+                FOOT_PLANT_BASE_S = excluded.FOOT_PLANT_BASE_S",
             params![
                 gesture.0,
                 stats.samples.saturating_sub(1),
@@ -351,6 +358,8 @@ impl Store {
                 lp.map(|l| l.peak_distraction_n.value),
                 lp.map(|l| l.peak_distraction_n.index),
                 run.map(|r| r.0),
+                stats.foot_plant.map(|f| f.0),
+                stats.foot_plant.map(|f| f.1),
             ],
         )?;
         for p in peaks {
@@ -388,7 +397,8 @@ impl Store {
                 m.PEAK_IR_VELOCITY_LP_RAD_S, m.PEAK_IR_VELOCITY_LP_INDEX,
                 m.PEAK_ELBOW_VARUS_LP_N_M, m.PEAK_ELBOW_VARUS_LP_INDEX,
                 m.PEAK_SHOULDER_IR_LP_N_M, m.PEAK_SHOULDER_IR_LP_INDEX,
-                m.PEAK_DISTRACTION_LP_N, m.PEAK_DISTRACTION_LP_INDEX
+                m.PEAK_DISTRACTION_LP_N, m.PEAK_DISTRACTION_LP_INDEX, m.FOOT_PLANT_INDEX,
+                m.FOOT_PLANT_BASE_S
              FROM SWING_METADATA m JOIN PLAYER_GESTURES g USING (PLAYER_GESTURES_SEQ_ID)
              WHERE g.PLAYER_SESSIONS_SEQ_ID = ?1 AND m.FUSION_MODE IS NOT NULL
              ORDER BY g.GESTURE_NUMBER",
@@ -423,6 +433,10 @@ impl Store {
                             peak_distraction_n: peak(25)?,
                         }),
                         None => None,
+                    },
+                    foot_plant: match (r.get::<_, Option<u32>>(27)?, r.get::<_, Option<f64>>(28)?) {
+                        (Some(k), Some(t)) => Some((k, t)),
+                        _ => None,
                     },
                 },
             })
@@ -724,6 +738,7 @@ pub(crate) mod tests {
                 peak_shoulder_ir_n_m: p(ir_n_m / 2.0),
                 peak_distraction_n: p(900.0),
             }),
+            foot_plant: Some((3, 1.086)),
         }
     }
 

@@ -641,8 +641,17 @@ UPDATE SWING_METADATA SET RUN_ID = (
     WHERE g.PLAYER_GESTURES_SEQ_ID = SWING_METADATA.PLAYER_GESTURES_SEQ_ID);
 "#;
 
+/// Migration 10: a pitch's front-foot plant, as the statistics find it from
+/// the pelvis node (no leg segments): sample index in the fused window and
+/// base-station time. NULL where none was found, and for results fused
+/// before this version.
+const V10: &str = r#"
+ALTER TABLE SWING_METADATA ADD COLUMN FOOT_PLANT_INDEX INTEGER;
+ALTER TABLE SWING_METADATA ADD COLUMN FOOT_PLANT_BASE_S REAL;
+"#;
+
 /// Every migration, in order; index *i* takes version *i* to *i + 1*.
-pub const MIGRATIONS: &[&str] = &[V1, V2, V3, V4, V5, V6, V7, V8, V9];
+pub const MIGRATIONS: &[&str] = &[V1, V2, V3, V4, V5, V6, V7, V8, V9, V10];
 
 /// The version a fully migrated database has.
 pub const SCHEMA_VERSION: u32 = MIGRATIONS.len() as u32;

@@ -5,7 +5,7 @@
 use inkine_frames::Orientation;
 use nalgebra::Vector3;
 
-use super::held::{Ball, Carried, carried_with, peak_momentum_sample};
+use super::held::{Ball, Carried, carried_with, grip_velocity, peak_speed_sample};
 use super::input::{GestureInput, InputError, omega_dot_node, transfer_to_com, zero_phase_lowpass};
 use super::newton_euler::HeldState;
 use super::series::{FusionMode, FusionOutput, Recorded, SegmentInstant, SeriesRecorder};
@@ -257,12 +257,12 @@ pub fn fuse_direct(
     let n = input.len();
     let omega_dot = omega_dots(input, settings);
     let kinematics = GestureKinematics::of(skeleton, input, &omega_dot);
-    // The empty-handed search for release reads the hand's momentum, which the
+    // The empty-handed search for release reads the ball's grip point, which the
     // kinematics already hold (a held mass does not change them).
     let carried = carried_with(skeleton, input, settings, |hand| {
-        let mass_kg = skeleton.segments[hand].mass_kg;
-        Ok(peak_momentum_sample((0..n).map(|k| {
-            kinematics.at(k).0[hand].v_com_world_m_s * mass_kg
+        Ok(peak_speed_sample((0..n).map(|k| {
+            let (instants, joints, coms) = kinematics.at(k);
+            grip_velocity(skeleton, hand, instants, joints, coms)
         })))
     })?;
     let mut rec = SeriesRecorder::recording(
@@ -284,7 +284,7 @@ pub fn fuse_direct(
 mod tests {
     use super::*;
     use crate::kinetics::NodeStream;
-    use crate::kinetics::held::release_at_peak_hand_speed;
+    use crate::kinetics::held::release_at_peak_ball_speed;
     use crate::skeleton::{Anthropometrics, BodyTable, SegmentKind, SessionPlacement};
     use core::f64::consts::PI;
     use nalgebra::UnitQuaternion;
@@ -332,7 +332,7 @@ mod tests {
     }
 
     #[test]
-    fn release_is_the_empty_handed_fusions_peak_hand_momentum() {
+    fn release_is_the_empty_handed_fusions_peak_ball_speed() {
         let (skeleton, input) = whip(400);
         let settings = KineticsSettings::default();
         let empty_hand = KineticsSettings {
@@ -341,12 +341,20 @@ mod tests {
         };
         let empty = fuse_direct(&skeleton, &input, &empty_hand).expect("fuses");
         let hand = skeleton.index_of(SegmentKind::Hand).expect("hand");
-        let p = &empty.segments[hand].linear_momentum_world_n_s;
-        let expected = (0..p.len())
-            .max_by(|&a, &b| p[a].norm_squared().total_cmp(&p[b].norm_squared()))
+        // The grip point's velocity from the output's own series: the hand's CoM
+        // velocity plus ω × the CoM-to-grip lever.
+        let h = &empty.segments[hand];
+        let model = &skeleton.segments[hand];
+        let grip = crate::skeleton::HeldMass::ball(hand, model.length_m).position_m;
+        let v = |k: usize| {
+            h.linear_momentum_world_n_s[k] / model.mass_kg
+                + h.omega_world_rad_s[k].cross(&(h.orientation[k] * (grip - model.com_m)))
+        };
+        let expected = (0..h.linear_momentum_world_n_s.len())
+            .max_by(|&a, &b| v(a).norm_squared().total_cmp(&v(b).norm_squared()))
             .expect("samples");
         assert!(expected > 0 && expected < 399, "peak inside: {expected}");
-        let found = release_at_peak_hand_speed(&skeleton, &input, &settings).expect("fits");
+        let found = release_at_peak_ball_speed(&skeleton, &input, &settings).expect("fits");
         assert_eq!(found, Some(expected));
         // The fusion with the ball carries it until exactly that sample.
         let with_ball = fuse_direct(&skeleton, &input, &settings).expect("fuses");

@@ -1,13 +1,17 @@
 //! What the hand carries during a fused gesture, and until when: the skeleton's own held
 //! mass (a bat for the whole swing, or a ball until the input's release sample), or,
 //! for a skeleton that holds nothing, a pitch's ball until release found from the fused
-//! kinematics alone (the peak of the hand's speed, as the pitch statistics find it) —
-//! never from any truth. Every fusion mode asks [`carried`] once per gesture, so the
+//! kinematics alone (the peak speed of the ball's grip point in the fingers, as the pitch
+//! statistics find it) — never from any truth. Not the peak of the hand's own speed: in
+//! recorded fastballs the hand is fastest 8–17 ms before release, while the fingers
+//! still whip the ball forward about the wrist and the humerus. Every fusion mode asks [`carried`] once per gesture, so the
 //! direct path and both ragdolls load the arm with the same ball over the same samples.
 
 use super::direct::{ChainKinematics, KineticsSettings, omega_dots};
 use super::input::{GestureInput, InputError};
+use super::series::SegmentInstant;
 use crate::skeleton::{BALL_MASS_KG, BALL_RADIUS_M, HeldMass, SegmentKind, Skeleton};
+use nalgebra::Vector3;
 
 /// A ball a pitcher holds until release.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,17 +56,18 @@ impl Carried {
     }
 }
 
-/// The sample of peak hand speed of a gesture fused by the direct path with an empty
-/// hand: the ball-release instant of a pitch as the pitch statistics define it. `None`
-/// without a hand segment or samples.
+/// The sample of peak speed of the ball's grip point ([`HeldMass::ball`]'s place in
+/// the fingers) of a gesture fused by the direct path with an empty hand: the
+/// ball-release instant of a pitch as the pitch statistics define it. `None` without a
+/// hand segment or samples.
 ///
-/// Only the chain's kinematics are derived (the hand's momentum is that of the fused
+/// Only the chain's kinematics are derived (the hand's velocity is that of the fused
 /// output's `linear_momentum_world_n_s`, which a held mass does not change): no loads
 /// and no series are computed for a search that reads one vector per sample.
 ///
 /// # Errors
 /// [`InputError`] when the input does not fit the skeleton.
-pub fn release_at_peak_hand_speed(
+pub fn release_at_peak_ball_speed(
     skeleton: &Skeleton,
     input: &GestureInput,
     settings: &KineticsSettings,
@@ -72,20 +77,39 @@ pub fn release_at_peak_hand_speed(
     };
     input.validate(skeleton)?;
     let omega_dot = omega_dots(input, settings);
-    let mass_kg = skeleton.segments[hand].mass_kg;
     let mut chain = ChainKinematics::new(skeleton);
-    Ok(peak_momentum_sample((0..input.len()).map(|k| {
+    Ok(peak_speed_sample((0..input.len()).map(|k| {
         chain.advance(skeleton, input, &omega_dot, k);
-        chain.instants[hand].v_com_world_m_s * mass_kg
+        grip_velocity(skeleton, hand, &chain.instants, &chain.joints, &chain.coms)
     })))
 }
 
-/// The sample of the largest momentum of a series (the last of equal ones), `None`
-/// for an empty one.
-pub(crate) fn peak_momentum_sample(
-    momenta_n_s: impl Iterator<Item = nalgebra::Vector3<f64>>,
-) -> Option<usize> {
-    momenta_n_s
+/// World velocity of the ball's grip point on segment `hand` at one instant of the
+/// chain (its segments' instants, joint centres and centres of mass), m/s.
+pub(crate) fn grip_velocity(
+    skeleton: &Skeleton,
+    hand: usize,
+    instants: &[SegmentInstant],
+    joints: &[Vector3<f64>],
+    coms: &[Vector3<f64>],
+) -> Vector3<f64> {
+    let (Some(s), Some(i), Some(j), Some(c)) = (
+        skeleton.segments.get(hand),
+        instants.get(hand),
+        joints.get(hand),
+        coms.get(hand),
+    ) else {
+        return Vector3::zeros();
+    };
+    let grip = HeldMass::ball(hand, s.length_m).position_m;
+    let at = j + i.motion.orientation * grip;
+    i.v_com_world_m_s + i.motion.omega_world_rad_s.cross(&(at - c))
+}
+
+/// The sample of the largest speed of a series of velocities (the last of equal ones),
+/// `None` for an empty one.
+pub(crate) fn peak_speed_sample(velocities: impl Iterator<Item = Vector3<f64>>) -> Option<usize> {
+    velocities
         .enumerate()
         .max_by(|a, b| a.1.norm_squared().total_cmp(&b.1.norm_squared()))
         .map(|(k, _)| k)
@@ -93,7 +117,7 @@ pub(crate) fn peak_momentum_sample(
 
 /// What the hand carries in this gesture: the skeleton's held mass with the input's
 /// release sample, else (no held mass, a hand, and `settings.pitch_ball` set) the ball
-/// until the input's release sample or, without one, the peak hand speed.
+/// until the input's release sample or, without one, the peak ball speed.
 ///
 /// # Errors
 /// [`InputError`] when the input does not fit the skeleton.
@@ -103,13 +127,13 @@ pub fn carried(
     settings: &KineticsSettings,
 ) -> Result<Option<Carried>, InputError> {
     carried_with(skeleton, input, settings, |_| {
-        release_at_peak_hand_speed(skeleton, input, settings)
+        release_at_peak_ball_speed(skeleton, input, settings)
     })
 }
 
-/// [`carried`] with the search for the peak hand speed given: `release(hand)` is what
-/// [`release_at_peak_hand_speed`] would return, for a fusion that has the hand's
-/// momenta already. It is only asked when the input gives no release sample.
+/// [`carried`] with the search for the peak ball speed given: `release(hand)` is what
+/// [`release_at_peak_ball_speed`] would return, for a fusion that has the chain's
+/// kinematics already. It is only asked when the input gives no release sample.
 pub(crate) fn carried_with(
     skeleton: &Skeleton,
     input: &GestureInput,

@@ -86,7 +86,7 @@ pub struct PitchMetrics {
     pub peak_shoulder_internal_rotation_n_m: (f64, usize),
     /// Peak shoulder force resisting distraction (along the humerus, proximally), N.
     pub peak_shoulder_distraction_n: (f64, usize),
-    /// Ball release: the given sample, else the peak hand speed.
+    /// Ball release: the given sample, else the peak speed of the ball's grip point.
     pub ball_release_index: usize,
 }
 
