@@ -15,9 +15,7 @@ use inkine_sim::skeleton::{Handedness, Held};
 use inkine_sim::truth::{AthleteModel, GestureTruth};
 use std::sync::Arc;
 
-const TIMES_MS: [f64; 8] = [-200.0, -150.0, -100.0, -50.0, -30.0, 0.0, 50.0, 100.0];
-const REAL_ELBOW: [f64; 8] = [106.5, 109.8, 107.1, 107.7, 86.2, 23.4, 41.1, 33.5];
-const REAL_ABD: [f64; 8] = [93.1, 90.1, 82.9, 86.8, 90.7, 90.5, 109.0, 90.3];
+use inkine_sim::landmarks::recorded::{ABDUCTION_DEG, ELBOW_FLEXION_DEG, TIMES_S};
 
 fn main() {
     let seeds: Vec<u64> = std::env::args()
@@ -38,10 +36,10 @@ fn main() {
         let cells: Vec<String> = v.iter().map(|x| format!("{x:6.1}")).collect();
         println!("{name:<16}{}", cells.join(""));
     };
-    let t: Vec<String> = TIMES_MS.iter().map(|x| format!("{x:6.0}")).collect();
+    let t: Vec<String> = TIMES_S.iter().map(|x| format!("{:6.0}", x * 1e3)).collect();
     println!("{:<16}{}", "ms from release", t.join(""));
-    row("elbow real", &REAL_ELBOW);
-    row("abduction real", &REAL_ABD);
+    row("elbow real", &ELBOW_FLEXION_DEG.map(|b| b.0));
+    row("abduction real", &ABDUCTION_DEG.map(|b| b.0));
     for seed in seeds {
         let gesture = model.released(Gesture::pitch(2.0, &GestureParams::default(), seed));
         let release = gesture.instants.release_s.unwrap_or(2.0);
@@ -59,10 +57,7 @@ fn main() {
             continue;
         };
         let at = |f: &dyn Fn(f64) -> Option<f64>| -> Vec<f64> {
-            TIMES_MS
-                .iter()
-                .map(|ms| f(ms * 1e-3).unwrap_or(f64::NAN))
-                .collect()
+            TIMES_S.iter().map(|&t| f(t).unwrap_or(f64::NAN)).collect()
         };
         row(
             &format!("elbow seed {seed}"),

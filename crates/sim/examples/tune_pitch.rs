@@ -19,27 +19,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 
-const TIMES_S: [f64; 8] = [-0.2, -0.15, -0.1, -0.05, -0.03, 0.0, 0.05, 0.1];
-const ELBOW: [(f64, f64, f64); 8] = [
-    (106.5, 91.0, 118.0),
-    (109.8, 87.0, 125.0),
-    (107.1, 92.0, 119.0),
-    (107.7, 104.0, 111.0),
-    (86.2, 79.0, 91.0),
-    (23.4, 18.0, 29.0),
-    (41.1, 38.0, 44.0),
-    (33.5, 20.0, 40.0),
-];
-const ABD: [(f64, f64, f64); 8] = [
-    (93.1, 89.0, 96.0),
-    (90.1, 86.0, 93.0),
-    (82.9, 81.0, 85.0),
-    (86.8, 85.0, 89.0),
-    (90.7, 89.0, 93.0),
-    (90.5, 86.0, 99.0),
-    (109.0, 103.0, 116.0),
-    (90.3, 86.0, 98.0),
-];
+use inkine_sim::landmarks::recorded::{ABDUCTION_DEG as ABD, ELBOW_FLEXION_DEG as ELBOW, TIMES_S};
 
 /// Squared excess of a z-score beyond `free` standard deviations.
 fn z(x: f64, mean: f64, sd: f64, free: f64) -> f64 {

@@ -208,3 +208,46 @@ impl PitchShape {
         )
     }
 }
+
+/// The reference the parametric pitch is shaped against: five fastballs of
+/// two athletes from a marker lab (joint-centre landmarks at 360 Hz, aligned
+/// at ball release), measured with this module's definitions.
+pub mod recorded {
+    /// Times from release of the curve figures, s.
+    pub const TIMES_S: [f64; 8] = [-0.2, -0.15, -0.1, -0.05, -0.03, 0.0, 0.05, 0.1];
+    /// Elbow flexion at [`TIMES_S`]: (mean, min, max), deg.
+    pub const ELBOW_FLEXION_DEG: [(f64, f64, f64); 8] = [
+        (106.5, 91.0, 118.0),
+        (109.8, 87.0, 125.0),
+        (107.1, 92.0, 119.0),
+        (107.7, 104.0, 111.0),
+        (86.2, 79.0, 91.0),
+        (23.4, 18.0, 29.0),
+        (41.1, 38.0, 44.0),
+        (33.5, 20.0, 40.0),
+    ];
+    /// Abduction at [`TIMES_S`]: (mean, min, max), deg.
+    pub const ABDUCTION_DEG: [(f64, f64, f64); 8] = [
+        (93.1, 89.0, 96.0),
+        (90.1, 86.0, 93.0),
+        (82.9, 81.0, 85.0),
+        (86.8, 85.0, 89.0),
+        (90.7, 89.0, 93.0),
+        (90.5, 86.0, 99.0),
+        (109.0, 103.0, 116.0),
+        (90.3, 86.0, 98.0),
+    ];
+    /// Maximum external rotation to release: mean and sd, s.
+    pub const MER_TO_RELEASE_S: (f64, f64) = (0.031, 0.002);
+    /// Peak speeds, arm lengths / s: elbow centre, wrist centre, hand.
+    pub const PEAK_SPEEDS: [f64; 3] = [23.9, 32.4, 39.1];
+    /// When the elbow centre is fastest, s from release.
+    pub const ELBOW_PEAK_T_S: f64 = -0.061;
+    /// When the wrist and the hand are fastest: range, s from release.
+    pub const DISTAL_PEAK_T_S: (f64, f64) = (-0.017, -0.008);
+    /// The curves' spread across the pitches (SD at the times, averaged):
+    /// elbow flexion, abduction, deg.
+    pub const CURVE_SD_DEG: (f64, f64) = (9.4, 3.9);
+    /// Front-foot plant before release: mean and sd, s.
+    pub const FOOT_PLANT_LEAD_S: (f64, f64) = (0.164, 0.017);
+}

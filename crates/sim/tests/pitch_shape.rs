@@ -22,28 +22,9 @@ use inkine_sim::skeleton::{Handedness, Held};
 use inkine_sim::truth::{AthleteModel, GestureTruth, TruthSample};
 use std::sync::Arc;
 
-/// Times from release, s, and the real curves there: (mean, min, max), deg.
-const TIMES_S: [f64; 8] = [-0.2, -0.15, -0.1, -0.05, -0.03, 0.0, 0.05, 0.1];
-const ELBOW_DEG: [(f64, f64, f64); 8] = [
-    (106.5, 91.0, 118.0),
-    (109.8, 87.0, 125.0),
-    (107.1, 92.0, 119.0),
-    (107.7, 104.0, 111.0),
-    (86.2, 79.0, 91.0),
-    (23.4, 18.0, 29.0),
-    (41.1, 38.0, 44.0),
-    (33.5, 20.0, 40.0),
-];
-const ABDUCTION_DEG: [(f64, f64, f64); 8] = [
-    (93.1, 89.0, 96.0),
-    (90.1, 86.0, 93.0),
-    (82.9, 81.0, 85.0),
-    (86.8, 85.0, 89.0),
-    (90.7, 89.0, 93.0),
-    (90.5, 86.0, 99.0),
-    (109.0, 103.0, 116.0),
-    (90.3, 86.0, 98.0),
-];
+use inkine_sim::landmarks::recorded::{
+    ABDUCTION_DEG, CURVE_SD_DEG, ELBOW_FLEXION_DEG, MER_TO_RELEASE_S, PEAK_SPEEDS, TIMES_S,
+};
 
 /// A pitch's elbow-flexion and abduction at [`TIMES_S`], deg.
 type Curves = ([f64; 8], [f64; 8]);
@@ -91,7 +72,7 @@ fn mean_style_curves_fall_inside_the_recorded_pitches() {
     for seed in [7, 8, 9, 10, 11] {
         let (elbow, abd) = curves(&shape(&m, None, seed));
         for (i, t) in TIMES_S.iter().enumerate() {
-            let (e, (_, lo, hi)) = (elbow[i], ELBOW_DEG[i]);
+            let (e, (_, lo, hi)) = (elbow[i], ELBOW_FLEXION_DEG[i]);
             assert!(
                 (lo..=hi).contains(&e),
                 "seed {seed}: elbow flexion {e:.1}° at {:+.0} ms outside the recorded {lo}–{hi}°",
@@ -125,7 +106,7 @@ fn drawn_athletes_stay_inside_the_recorded_range() {
             let (e, a) = (mean(&|c| c.0[i]), mean(&|c| c.1[i]));
             // The band of the recorded pitches, widened by the spread of a
             // drawn style about the mean one (2 sd of the elbow's level).
-            let (_, lo, hi) = ELBOW_DEG[i];
+            let (_, lo, hi) = ELBOW_FLEXION_DEG[i];
             assert!(
                 (lo - 12.0..=hi + 12.0).contains(&e),
                 "athlete {athlete}: elbow {e:.1}° at {:+.0} ms",
@@ -149,8 +130,9 @@ fn timing_and_landmark_speeds_match_the_recorded_pitches() {
     for (style, seed) in cases {
         let s = shape(&m, style, seed);
         let ms = s.mer_to_release_s * 1e3;
+        let (mean, sd) = MER_TO_RELEASE_S;
         assert!(
-            (27.0..=35.0).contains(&ms),
+            ((mean - 2.0 * sd) * 1e3..=(mean + 2.0 * sd) * 1e3).contains(&ms),
             "seed {seed}: maximum external rotation {ms:.0} ms before release (31 ± 2·2)"
         );
         let check = |name: &str,
@@ -170,13 +152,19 @@ fn timing_and_landmark_speeds_match_the_recorded_pitches() {
                 at
             );
         };
-        check("elbow centre", s.elbow, 23.9, 0.10, (-76.0, -46.0));
+        check(
+            "elbow centre",
+            s.elbow,
+            PEAK_SPEEDS[0],
+            0.10,
+            (-76.0, -46.0),
+        );
         // The known gap of a rigid hand holding its ball (see
         // `gesture::PITCH_FAST`): the wrist runs up to 12 % fast, the hand up
         // to 20 % and it peaks as the ball leaves or just before, not 8–17 ms
         // before. Held here so that neither gets worse unseen.
-        check("wrist centre", s.wrist, 32.4, 0.12, (-22.0, -3.0));
-        check("hand", s.hand, 39.1, 0.20, (-23.0, 0.0));
+        check("wrist centre", s.wrist, PEAK_SPEEDS[1], 0.12, (-22.0, -3.0));
+        check("hand", s.hand, PEAK_SPEEDS[2], 0.20, (-23.0, 0.0));
     }
 }
 
@@ -215,11 +203,11 @@ fn pitches_vary_like_recorded_ones() {
     let abd_sd = sd_over(&all, &|c, i| c.1[i]);
     eprintln!("curve spread: elbow {elbow_sd:.1}°, abduction {abd_sd:.1}°");
     assert!(
-        (4.7..=18.8).contains(&elbow_sd),
+        (0.5 * CURVE_SD_DEG.0..=2.0 * CURVE_SD_DEG.0).contains(&elbow_sd),
         "elbow-flexion curves spread {elbow_sd:.1}° (recorded 9.4°)"
     );
     assert!(
-        (1.95..=7.8).contains(&abd_sd),
+        (0.5 * CURVE_SD_DEG.1..=2.0 * CURVE_SD_DEG.1).contains(&abd_sd),
         "abduction curves spread {abd_sd:.1}° (recorded 3.9°)"
     );
     let within = athletes
