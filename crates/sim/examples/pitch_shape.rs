@@ -8,10 +8,9 @@
 use inkine_sim::body::{Anthropometrics, BspTable};
 use inkine_sim::gesture::{Gesture, GestureParams};
 use inkine_sim::landmarks::PitchShape;
-use inkine_sim::math::G0;
-use inkine_sim::poi::PitchPoi;
-use inkine_sim::sensor::{NodeId, NodeKinematics, nominal_placement};
-use inkine_sim::skeleton::{Handedness, Held};
+use inkine_sim::poi::{NodePeaks, PitchPoi};
+use inkine_sim::sensor::NodeId;
+use inkine_sim::skeleton::Handedness;
 use inkine_sim::truth::{AthleteModel, GestureTruth};
 use std::sync::Arc;
 
@@ -41,18 +40,13 @@ fn main() {
     row("elbow real", &ELBOW_FLEXION_DEG.map(|b| b.0));
     row("abduction real", &ABDUCTION_DEG.map(|b| b.0));
     for seed in seeds {
-        let gesture = model.released(Gesture::pitch(2.0, &GestureParams::default(), seed));
-        let release = gesture.instants.release_s.unwrap_or(2.0);
-        let gt = GestureTruth {
-            model: model.clone(),
-            gesture,
-            index: 0,
-            held: Held::Ball { release_s: release },
-            margin_s: 0.0,
+        let gesture = Gesture::pitch(2.0, &GestureParams::default(), seed);
+        let Some(gt) = GestureTruth::pitch(model.clone(), gesture) else {
+            continue;
         };
-        let samples: Vec<_> = (-400..=200)
-            .map(|k| gt.at(release + k as f64 * 1e-3))
-            .collect();
+        let Some((samples, release)) = gt.around_release(400, 200) else {
+            continue;
+        };
         let Ok(shape) = PitchShape::measure(&samples, release) else {
             continue;
         };
@@ -77,42 +71,16 @@ fn main() {
             shape.arm_length_m,
         );
         if let Ok(p) = PitchPoi::measure(&samples, release, 1e-3) {
-            println!(
-                "  POI: ER {:.0}° (169±10), IR {:.0} ({:.0} raw at {:+.0} ms; 4531±316), elbow ext {:.0} (2465±239), \
-                 torso {:.0} (1055±88), pelvis {:.0} (752±94), varus {:.0} (111±20) at {:+.0} ms, IR moment {:.0} (106±19) at {:+.0} ms, \
-                 ball {:.1} m/s (37.9±2.1) hand {:.1}, max elbow flex {:.0}, max hor abd {:.0}, distraction {:.0}/{:.0} N",
-                p.max_er_deg,
-                p.ir_velocity_deg_s.filtered,
-                p.ir_velocity_deg_s.raw,
-                p.ir_velocity_deg_s.raw_t_s * 1e3,
-                p.elbow_extension_deg_s.filtered,
-                p.torso_velocity_deg_s.filtered,
-                p.pelvis_velocity_deg_s.filtered,
-                p.varus_n_m.filtered,
-                p.varus_n_m.filtered_t_s * 1e3,
-                p.shoulder_ir_n_m.filtered,
-                p.shoulder_ir_n_m.filtered_t_s * 1e3,
-                p.ball_speed_m_s,
-                p.hand_at_release_m_s,
-                p.max_elbow_flexion_deg,
-                p.max_horizontal_abduction_deg,
-                p.distraction_after_n,
-                p.distraction_before_n,
-            );
+            println!("  POI: {p}");
         }
-        let mut nodes = Vec::new();
-        for node in NodeId::ALL {
-            let seg = node.segment();
-            let place = nominal_placement(node, model.body.segment(seg).length_m);
-            let (mut f, mut axis) = (0.0f64, 0.0f64);
-            for k in -300..=300 {
-                let kin = model.kinematics(&gt.gesture, release + k as f64 * 1e-3);
-                let nk = NodeKinematics::from_link(&kin[seg.index()], &place, &model.gravity_m_s2);
-                f = f.max(nk.specific_force_node_m_s2.norm() / G0);
-                axis = axis.max(nk.specific_force_node_m_s2.amax() / G0);
-            }
-            nodes.push(format!("{node:?} {f:.0} g ({axis:.0} one axis)"));
-        }
+        let nodes: Vec<String> = NodeId::ALL
+            .iter()
+            .map(|&node| {
+                let times = (-300..=300).map(|k| release + k as f64 * 1e-3);
+                let p = NodePeaks::of(&model, &gt.gesture, node, times);
+                format!("{node:?} {:.0} g ({:.0} one axis)", p.total_g, p.axis_g)
+            })
+            .collect();
         println!("  nodes: {}", nodes.join(", "));
     }
 }

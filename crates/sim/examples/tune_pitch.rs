@@ -10,10 +10,9 @@
 use inkine_sim::body::{Anthropometrics, BspTable};
 use inkine_sim::gesture::{Gesture, GestureParams, PitchStyle, PitchTable};
 use inkine_sim::landmarks::PitchShape;
-use inkine_sim::math::G0;
-use inkine_sim::poi::PitchPoi;
-use inkine_sim::sensor::{NodeId, NodeKinematics, nominal_placement};
-use inkine_sim::skeleton::{Handedness, Held};
+use inkine_sim::poi::{NodePeaks, PitchPoi};
+use inkine_sim::sensor::NodeId;
+use inkine_sim::skeleton::Handedness;
 use inkine_sim::truth::{AthleteModel, GestureTruth};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -62,18 +61,13 @@ fn loss(model: &Arc<AthleteModel>, table: &PitchTable, verbose: bool) -> f64 {
             style,
             ..GestureParams::default()
         };
-        let gesture = model.released(Gesture::pitch_with(table, 2.0, &p, seed));
-        let release = gesture.instants.release_s.unwrap_or(2.0);
-        let gt = GestureTruth {
-            model: model.clone(),
-            gesture,
-            index: 0,
-            held: Held::Ball { release_s: release },
-            margin_s: 0.0,
+        let gesture = Gesture::pitch_with(table, 2.0, &p, seed);
+        let Some(gt) = GestureTruth::pitch(model.clone(), gesture) else {
+            return f64::INFINITY;
         };
-        let samples: Vec<_> = (-400..=200)
-            .map(|k| gt.at(release + k as f64 * 1e-3))
-            .collect();
+        let Some((samples, release)) = gt.around_release(400, 200) else {
+            return f64::INFINITY;
+        };
         let (Ok(shape), Ok(poi)) = (
             PitchShape::measure(&samples, release),
             PitchPoi::measure(&samples, release, 1e-3),
@@ -126,36 +120,15 @@ fn loss(model: &Arc<AthleteModel>, table: &PitchTable, verbose: bool) -> f64 {
         }
         let mut g = Vec::new();
         for node in NodeId::ALL {
-            let seg = node.segment();
-            let place = nominal_placement(node, model.body.segment(seg).length_m);
-            let (mut axis, mut w) = (0.0f64, 0.0f64);
-            for k in (-300..=300).step_by(2) {
-                let kin = model.kinematics(&gt.gesture, release + k as f64 * 1e-3);
-                let nk = NodeKinematics::from_link(&kin[seg.index()], &place, &model.gravity_m_s2);
-                axis = axis.max(nk.specific_force_node_m_s2.amax() / G0);
-                w = w.max(nk.omega_node_rad_s.amax().to_degrees());
-            }
-            l += 10.0 * ((axis - 105.0) / 5.0).max(0.0).powi(2);
-            l += 10.0 * ((w - 9000.0) / 500.0).max(0.0).powi(2);
-            g.push(axis);
+            let times = (-300..=300).step_by(2).map(|k| release + k as f64 * 1e-3);
+            let p = NodePeaks::of(model, &gt.gesture, node, times);
+            l += 10.0 * ((p.axis_g - 105.0) / 5.0).max(0.0).powi(2);
+            l += 10.0 * ((p.axis_deg_s - 9000.0) / 500.0).max(0.0).powi(2);
+            g.push(p.axis_g);
         }
         if verbose {
             eprintln!(
-                "ER {:.0} IR {:.0}/{:.0} ext {:.0} torso {:.0} pelvis {:.0} varus {:.0}@{:.0} irm {:.0}@{:.0} ball {:.1} \
-                 dist {:.0}/{:.0} mer {:.0} elbow {:.1}@{:.0} wrist {:.1}@{:.0} hand {:.1}@{:.0} g {:?}",
-                poi.max_er_deg,
-                poi.ir_velocity_deg_s.filtered,
-                poi.ir_velocity_deg_s.raw,
-                poi.elbow_extension_deg_s.filtered,
-                poi.torso_velocity_deg_s.filtered,
-                poi.pelvis_velocity_deg_s.filtered,
-                poi.varus_n_m.filtered,
-                poi.varus_n_m.filtered_t_s * 1e3,
-                poi.shoulder_ir_n_m.filtered,
-                poi.shoulder_ir_n_m.filtered_t_s * 1e3,
-                poi.ball_speed_m_s,
-                poi.distraction_after_n,
-                poi.distraction_before_n,
+                "{poi}; MER {:.0} ms; elbow {:.1} at {:.0} ms, wrist {:.1} at {:.0}, hand {:.1} at {:.0}; nodes {:?} g",
                 shape.mer_to_release_s * 1e3,
                 shape.elbow.arm_lengths_per_s,
                 shape.elbow.t_from_release_s * 1e3,

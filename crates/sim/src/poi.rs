@@ -139,3 +139,80 @@ impl PitchPoi {
         })
     }
 }
+
+impl std::fmt::Display for PitchPoi {
+    /// One line: the 20 Hz figures with the raw peaks where the labs give both.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "ER {:.0}°, IR {:.0} ({:.0} raw at {:+.0} ms) °/s, elbow extension {:.0}, torso {:.0}, \
+             pelvis {:.0} °/s, varus {:.0} N·m at {:+.0} ms, IR moment {:.0} N·m at {:+.0} ms, \
+             ball {:.1} m/s (hand {:.1}), max elbow flexion {:.0}°, max horizontal abduction {:.0}°, \
+             distraction {:.0} N after release / {:.0} before",
+            self.max_er_deg,
+            self.ir_velocity_deg_s.filtered,
+            self.ir_velocity_deg_s.raw,
+            self.ir_velocity_deg_s.raw_t_s * 1e3,
+            self.elbow_extension_deg_s.filtered,
+            self.torso_velocity_deg_s.filtered,
+            self.pelvis_velocity_deg_s.filtered,
+            self.varus_n_m.filtered,
+            self.varus_n_m.filtered_t_s * 1e3,
+            self.shoulder_ir_n_m.filtered,
+            self.shoulder_ir_n_m.filtered_t_s * 1e3,
+            self.ball_speed_m_s,
+            self.hand_at_release_m_s,
+            self.max_elbow_flexion_deg,
+            self.max_horizontal_abduction_deg,
+            self.distraction_after_n,
+            self.distraction_before_n,
+        )
+    }
+}
+
+/// What a node at its nominal place sees at its largest over a gesture: the
+/// figures the high-range sensors' ranges are held against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodePeaks {
+    /// The node.
+    pub node: crate::sensor::NodeId,
+    /// Largest |specific force|, g.
+    pub total_g: f64,
+    /// Largest specific force on one node axis, g.
+    pub axis_g: f64,
+    /// Largest rate on one node axis, °/s.
+    pub axis_deg_s: f64,
+}
+
+impl NodePeaks {
+    /// The peaks of `node` (at its nominal place on `model`) over `gesture`
+    /// at the instants `times_s`.
+    pub fn of(
+        model: &crate::truth::AthleteModel,
+        gesture: &crate::gesture::Gesture,
+        node: crate::sensor::NodeId,
+        times_s: impl Iterator<Item = f64>,
+    ) -> Self {
+        use crate::sensor::{NodeKinematics, nominal_placement};
+        let seg = node.segment();
+        let place = nominal_placement(node, model.body.segment(seg).length_m);
+        let g0 = crate::math::G0;
+        let mut p = Self {
+            node,
+            total_g: 0.0,
+            axis_g: 0.0,
+            axis_deg_s: 0.0,
+        };
+        for t in times_s {
+            let kin = model.kinematics(gesture, t);
+            let Some(link) = kin.get(seg.index()) else {
+                continue;
+            };
+            let nk = NodeKinematics::from_link(link, &place, &model.gravity_m_s2);
+            p.total_g = p.total_g.max(nk.specific_force_node_m_s2.norm() / g0);
+            p.axis_g = p.axis_g.max(nk.specific_force_node_m_s2.amax() / g0);
+            p.axis_deg_s = p.axis_deg_s.max(nk.omega_node_rad_s.amax() * DEG);
+        }
+        p
+    }
+}

@@ -456,6 +456,32 @@ impl GestureTruth {
         self.gesture.instants
     }
 
+    /// A pitch of `model` on its own: its release where the ball leaves
+    /// the fingers ([`AthleteModel::released`]) and the ball held until then;
+    /// `None` for a gesture that is not a pitch.
+    pub fn pitch(model: Arc<AthleteModel>, gesture: Gesture) -> Option<Self> {
+        let gesture = model.released(gesture);
+        let release_s = gesture.instants.release_s?;
+        Some(Self {
+            model,
+            gesture,
+            index: 0,
+            held: Held::Ball { release_s },
+            margin_s: 0.0,
+        })
+    }
+
+    /// The truth every millisecond from `before_ms` before release to
+    /// `after_ms` after it, and the release instant (session s); `None`
+    /// without a release.
+    pub fn around_release(&self, before_ms: i64, after_ms: i64) -> Option<(Vec<TruthSample>, f64)> {
+        let release = self.gesture.instants.release_s?;
+        let samples = (-before_ms..=after_ms)
+            .map(|k| self.at(release + k as f64 * 1e-3))
+            .collect();
+        Some((samples, release))
+    }
+
     /// The table span: gesture start − margin to end + margin.
     pub fn span_s(&self) -> (f64, f64) {
         let i = self.gesture.instants;

@@ -8,14 +8,12 @@
 
 use inkine_sim::body::{Anthropometrics, BspTable};
 use inkine_sim::gesture::{Gesture, GestureParams, PitchStyle};
-use inkine_sim::math::G0;
-use inkine_sim::poi::PitchPoi;
-use inkine_sim::sensor::{NodeId, NodeKinematics, nominal_placement};
+use inkine_sim::poi::{NodePeaks, PitchPoi};
+use inkine_sim::sensor::NodeId;
 use inkine_sim::skeleton::{Handedness, Held};
 use inkine_sim::truth::{AthleteModel, GestureTruth, TruthTable};
 use std::sync::Arc;
 
-const DEG: f64 = 180.0 / std::f64::consts::PI;
 
 fn table(hand: Handedness) -> TruthTable {
     table_seeded(hand, None, 7)
@@ -216,16 +214,9 @@ fn default_pitch_stays_inside_the_high_range_sensors() {
         };
         let gesture = model.released(Gesture::pitch(release, &params, seed));
         for node in NodeId::ALL {
-            let seg = node.segment();
-            let place = nominal_placement(node, model.body.segment(seg).length_m);
-            let (mut f_max, mut axis_max, mut w_max) = (0.0f64, 0.0f64, 0.0f64);
-            for k in -300..=300 {
-                let kin = model.kinematics(&gesture, release + k as f64 * 1e-3);
-                let nk = NodeKinematics::from_link(&kin[seg.index()], &place, &model.gravity_m_s2);
-                f_max = f_max.max(nk.specific_force_node_m_s2.norm() / G0);
-                axis_max = axis_max.max(nk.specific_force_node_m_s2.amax() / G0);
-                w_max = w_max.max(nk.omega_node_rad_s.amax() * DEG);
-            }
+            let times = (-300..=300).map(|k| release + k as f64 * 1e-3);
+            let p = NodePeaks::of(&model, &gesture, node, times);
+            let (f_max, axis_max, w_max) = (p.total_g, p.axis_g, p.axis_deg_s);
             eprintln!(
                 "seed {seed} {node:?}: |f| {f_max:.0} g, one axis {axis_max:.0} g, {w_max:.0} deg/s"
             );

@@ -18,7 +18,7 @@ use inkine_sim::body::{Anthropometrics, BspTable};
 use inkine_sim::gesture::{Gesture, GestureParams, PitchStyle};
 use inkine_sim::landmarks::PitchShape;
 use inkine_sim::scenario::Scenario;
-use inkine_sim::skeleton::{Handedness, Held};
+use inkine_sim::skeleton::Handedness;
 use inkine_sim::truth::{AthleteModel, GestureTruth, TruthSample};
 use std::sync::Arc;
 
@@ -38,18 +38,9 @@ fn model() -> Arc<AthleteModel> {
 }
 
 fn samples(model: &Arc<AthleteModel>, gesture: Gesture) -> (Vec<TruthSample>, f64) {
-    let release = gesture.instants.release_s.expect("a pitch releases");
-    let gt = GestureTruth {
-        model: model.clone(),
-        gesture,
-        index: 0,
-        held: Held::Ball { release_s: release },
-        margin_s: 0.0,
-    };
-    let s = (-300..=150)
-        .map(|k| gt.at(release + k as f64 * 1e-3))
-        .collect();
-    (s, release)
+    GestureTruth::pitch(model.clone(), gesture)
+        .and_then(|gt| gt.around_release(300, 150))
+        .expect("a pitch releases")
 }
 
 fn shape(model: &Arc<AthleteModel>, style: Option<PitchStyle>, seed: u64) -> PitchShape {
@@ -57,7 +48,7 @@ fn shape(model: &Arc<AthleteModel>, style: Option<PitchStyle>, seed: u64) -> Pit
         style,
         ..GestureParams::default()
     };
-    let (s, release) = samples(model, model.released(Gesture::pitch(2.0, &p, seed)));
+    let (s, release) = samples(model, Gesture::pitch(2.0, &p, seed));
     PitchShape::measure(&s, release).expect("enough samples")
 }
 
