@@ -100,8 +100,8 @@ fn loss(model: &Arc<AthleteModel>, table: &PitchTable, verbose: bool) -> f64 {
         l += z(shape.elbow.t_from_release_s, -0.061, 0.008, 1.0);
         l += z(shape.wrist.arm_lengths_per_s, 32.4, 0.8, 3.0);
         l += z(shape.hand.arm_lengths_per_s, 39.1, 1.0, 3.0);
-        l += 3.0 * z(shape.wrist.t_from_release_s, -0.0125, 0.002, 1.5);
-        l += 3.0 * z(shape.hand.t_from_release_s, -0.0125, 0.002, 1.5);
+        l += z(shape.wrist.t_from_release_s, -0.0125, 0.002, 1.5);
+        l += z(shape.hand.t_from_release_s, -0.0125, 0.002, 1.5);
         for (i, &t) in TIMES_S.iter().enumerate() {
             l += curve_weight * band(shape.elbow_flexion_at(t).unwrap_or(0.0), ELBOW[i]);
             l += curve_weight * band(shape.abduction_at(t).unwrap_or(0.0), ABD[i]);
