@@ -14,7 +14,6 @@ use inkine_sim::skeleton::{Handedness, Held};
 use inkine_sim::truth::{AthleteModel, GestureTruth, TruthTable};
 use std::sync::Arc;
 
-
 fn table(hand: Handedness) -> TruthTable {
     table_seeded(hand, None, 7)
 }

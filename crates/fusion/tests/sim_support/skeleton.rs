@@ -116,7 +116,11 @@ pub fn skeleton_of(session: &Session, aligned: bool) -> Skeleton {
         HeldMass {
             segment: 4,
             mass_kg: BALL_MASS_KG,
-            position_m: q.transpose() * Vector3::new(BALL_RADIUS_M, -1.3 * hand.length_m, 0.0),
+            // the simulator's own grip, in the fusion's frame
+            position_m: q.transpose()
+                * inkine_sim::skeleton::ball_payload(body, model.hand)
+                    .props
+                    .com_m,
             inertia_kg_m2: Matrix3::identity() * ball_i,
         }
     };
