@@ -78,6 +78,13 @@ fn loss(model: &Arc<AthleteModel>, table: &PitchTable, verbose: bool) -> f64 {
         // Only the mean style is held to the recorded band at every time; a
         // drawn athlete is held to the envelope, speeds and sensors.
         let curve_weight = if style.is_none() { 1.0 } else { 0.0 };
+        // Joints inside their normal ranges (the plausibility checks flag a
+        // wrist flexed beyond 90°).
+        let wrist_deg = samples
+            .iter()
+            .map(|x| x.angles.wrist_zxy_rad[0].to_degrees().abs())
+            .fold(0.0, f64::max);
+        l += ((wrist_deg - 80.0) / 5.0).max(0.0).powi(2);
         l += z(poi.max_er_deg, 169.0, 10.0, 1.0);
         l += z(poi.ir_velocity_deg_s.filtered, 4531.0, 316.0, 1.0);
         l += z(poi.elbow_extension_deg_s.filtered, 2465.0, 239.0, 1.0);
