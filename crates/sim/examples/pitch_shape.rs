@@ -58,17 +58,9 @@ fn main() {
             &at(&|t| shape.elbow_flexion_at(t)),
         );
         row(&format!("abd seed {seed}"), &at(&|t| shape.abduction_at(t)));
+        println!("  {shape}");
         println!(
-            "  MER→release {:.0} ms (real 31 ± 2); peaks, arm lengths/s at ms: elbow {:.1} at {:.0} (real 23.9 at −61), \
-             wrist {:.1} at {:.0} (real 32.4), hand {:.1} at {:.0} (real 39.1; both −8…−17); arm {:.3} m",
-            shape.mer_to_release_s * 1e3,
-            shape.elbow.arm_lengths_per_s,
-            shape.elbow.t_from_release_s * 1e3,
-            shape.wrist.arm_lengths_per_s,
-            shape.wrist.t_from_release_s * 1e3,
-            shape.hand.arm_lengths_per_s,
-            shape.hand.t_from_release_s * 1e3,
-            shape.arm_length_m,
+            "  recorded: MER→release 31 ± 2 ms; elbow 23.9 at −61 ms, wrist 32.4 and hand 39.1 at −8…−17 ms"
         );
         if let Ok(p) = PitchPoi::measure(&samples, release, 1e-3) {
             println!("  POI: {p}");

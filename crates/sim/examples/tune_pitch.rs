@@ -11,6 +11,7 @@ use inkine_sim::body::{Anthropometrics, BspTable};
 use inkine_sim::gesture::{Gesture, GestureParams, PitchStyle, PitchTable};
 use inkine_sim::landmarks::PitchShape;
 use inkine_sim::poi::{NodePeaks, PitchPoi};
+use inkine_sim::profile::SMOOTHSTEP9_PEAK_RATE;
 use inkine_sim::sensor::NodeId;
 use inkine_sim::skeleton::Handedness;
 use inkine_sim::truth::{AthleteModel, GestureTruth};
@@ -115,7 +116,7 @@ fn loss(model: &Arc<AthleteModel>, table: &PitchTable, verbose: bool) -> f64 {
         }
         // No coordinate but the humeral rotation spins faster than ~3500 °/s.
         for &(dof, _, dur, delta) in &table.fast {
-            let rate = delta.abs() * 630.0 / 256.0 / dur;
+            let rate = delta.abs() * SMOOTHSTEP9_PEAK_RATE / dur;
             use inkine_sim::gesture::dof::*;
             let cap = match dof {
                 SH_ROT => f64::INFINITY,
@@ -135,14 +136,7 @@ fn loss(model: &Arc<AthleteModel>, table: &PitchTable, verbose: bool) -> f64 {
         }
         if verbose {
             eprintln!(
-                "{poi}; MER {:.0} ms; elbow {:.1} at {:.0} ms, wrist {:.1} at {:.0}, hand {:.1} at {:.0}; nodes {:?} g",
-                shape.mer_to_release_s * 1e3,
-                shape.elbow.arm_lengths_per_s,
-                shape.elbow.t_from_release_s * 1e3,
-                shape.wrist.arm_lengths_per_s,
-                shape.wrist.t_from_release_s * 1e3,
-                shape.hand.arm_lengths_per_s,
-                shape.hand.t_from_release_s * 1e3,
+                "{poi}; {shape}; nodes {:?} g",
                 g.iter().map(|x| x.round()).collect::<Vec<_>>(),
             );
         }

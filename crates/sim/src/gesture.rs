@@ -121,10 +121,7 @@ impl Build {
     /// Adds a transition of `delta_deg` centred at `mid` (relative to t0).
     fn tr(&mut self, dof: usize, mid: f64, dur: f64, delta_deg: f64) {
         let a = self.amp.get(dof).copied().unwrap_or(1.0);
-        let t = Transition::centred(self.t0 + mid, dur, delta_deg * a * D);
-        if let Some(c) = self.coords.get_mut(dof) {
-            c.transitions.push(t);
-        }
+        self.exact(dof, mid, dur, delta_deg * a);
     }
 
     /// Adds a transition of exactly `delta_deg` (no amplitude factor: the
@@ -421,10 +418,10 @@ impl Gesture {
             .style
             .unwrap_or_default()
             .varied(seed, p.variability / GestureParams::default().variability);
-        let mut b = Build::new(rest_pose(), release_s, seed, p.variability);
+        let rest = rest_pose();
+        let mut b = Build::new(rest, release_s, seed, p.variability);
         let k = b.time / p.intensity.max(0.05); // fast-phase duration factor
         let s = b.time * p.duration_scale.max(0.1); // slow-phase factor
-        let rest = rest_pose();
         b.exact(
             SH_ELEV,
             -0.65 * s,

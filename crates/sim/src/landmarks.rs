@@ -209,6 +209,25 @@ impl PitchShape {
     }
 }
 
+impl std::fmt::Display for PitchShape {
+    /// One line: the arm-acceleration phase and the speed peaks with their times.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "MER→release {:.0} ms; peaks in arm lengths/s: elbow {:.1} at {:+.0} ms, \
+             wrist {:.1} at {:+.0} ms, hand {:.1} at {:+.0} ms (arm {:.3} m)",
+            self.mer_to_release_s * 1e3,
+            self.elbow.arm_lengths_per_s,
+            self.elbow.t_from_release_s * 1e3,
+            self.wrist.arm_lengths_per_s,
+            self.wrist.t_from_release_s * 1e3,
+            self.hand.arm_lengths_per_s,
+            self.hand.t_from_release_s * 1e3,
+            self.arm_length_m,
+        )
+    }
+}
+
 /// The reference the parametric pitch is shaped against: five fastballs of
 /// two athletes from a marker lab (joint-centre landmarks at 360 Hz, aligned
 /// at ball release), measured with this module's definitions.

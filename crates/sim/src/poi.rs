@@ -133,7 +133,7 @@ impl PitchPoi {
             arm_acceleration_s: -t(argmax(&er)),
             ball_speed_m_s: ball[i_ball],
             ball_fastest_t_s: in_hand[i_ball].t_s - release_s,
-            hand_at_release_m_s: (hand[0] * hand[0] + hand[1] * hand[1] + hand[2] * hand[2]).sqrt(),
+            hand_at_release_m_s: crate::math::Vec3::from(hand).norm(),
             distraction_after_n: compression(true),
             distraction_before_n: compression(false),
         })
